@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from aimc import AIMC, ARX, FOPTD, IMC, MRAC, PID, DelayedTF, PIDGains, imc_pid, simulate
-from aimc.simulation import Disturbance, SimulationError, step_at
+from aimc.sim.engine import Disturbance, SimulationError, step_at
 
 DT = 0.5
 NOMINAL = FOPTD(1.0, 10.0, 2.0)
@@ -88,7 +88,7 @@ def square(t):
 
 
 def test_aimc_reconverges_and_beats_imc_after_gain_jumps():
-    from aimc.metrics import setpoint_transients
+    from aimc.sim.metrics import setpoint_transients
 
     out = {}
     for K_after in (0.4, 2.5):
@@ -155,7 +155,7 @@ def test_big_batch_threaded_kernels_equal_small_batch():
 
 
 def test_nonfinite_measurement_is_reported_with_step_and_member():
-    from aimc.plants import NonlinearPlant
+    from aimc.sim.plants import NonlinearPlant
 
     def f(x, u, t):  # member 1's sensor fails at t = 5 s
         dx = -x + u[:, None]

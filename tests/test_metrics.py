@@ -4,7 +4,7 @@ import control
 import numpy as np
 import pytest
 
-from aimc.metrics import setpoint_transients, step_metrics
+from aimc.sim.metrics import setpoint_transients, step_metrics
 
 
 def test_step_metrics_agree_with_python_control_step_info():

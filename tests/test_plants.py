@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from aimc import ARX, FOPTD, SOPTD, DelayedTF
-from aimc.plants import ARXPlant, NonlinearPlant, StateSpacePlant, as_plant
+from aimc.sim.plants import ARXPlant, NonlinearPlant, StateSpacePlant, as_plant
 
 
 def run(plant, u, N=1):

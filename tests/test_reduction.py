@@ -4,7 +4,7 @@ import control
 import pytest
 
 from aimc import SOPTD, DelayedTF
-from aimc.reduction import half_rule
+from aimc.models.reduction import half_rule
 
 
 def test_half_rule_soptd():

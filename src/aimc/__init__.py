@@ -6,27 +6,39 @@ a batch simulation engine. The source is Chen et al., "Adaptive Internal Model C
 Parameter Adaptation"; docstrings cite its equation numbers.
 """
 
-from .arx import ARX
+from .adaptation import (
+    AdaptiveFilterLaw,
+    ARXEstimator,
+    InstrumentalVariableARX,
+    RecursiveLeastSquares,
+)
 from .controllers import AIMC, IMC, MRAC, PID
-from .filter_law import AdaptiveFilterLaw
-from .frequency import LoopMargins, UltimatePoint, loop_margins, phase, ultimate_point
-from .identification import ARXEstimator, InstrumentalVariableARX
-from .imc import Factorization, IMCDesign, design_imc, factorize, filter_tf, robust_lambda
-from .imc_discrete import DiscreteIMCDesign, design_imc_discrete
-from .process import FOPTD, SOPTD, DelayedTF
-from .rls import RecursiveLeastSquares
-from .simulation import Disturbance, SimulationError, SimulationResult, simulate, step_at
-from .tuning import (
+from .design import (
+    DiscreteIMCDesign,
+    Factorization,
+    IMCDesign,
+    LoopMargins,
     PIDGains,
+    UltimatePoint,
     ZieglerNicholsGains,
     amigo_pi,
     amigo_pid,
+    design_imc,
+    design_imc_discrete,
+    factorize,
+    filter_tf,
     imc_pi,
     imc_pid,
+    loop_margins,
+    phase,
+    robust_lambda,
     simc_pi,
     simc_pid,
+    ultimate_point,
     ziegler_nichols,
 )
+from .models import ARX, FOPTD, SOPTD, DelayedTF
+from .sim import Disturbance, NonlinearPlant, SimulationError, SimulationResult, simulate, step_at
 
 __version__ = "0.1.0"
 
@@ -47,6 +59,7 @@ __all__ = [
     "IMCDesign",
     "InstrumentalVariableARX",
     "LoopMargins",
+    "NonlinearPlant",
     "PIDGains",
     "RecursiveLeastSquares",
     "SimulationError",

@@ -36,7 +36,7 @@ def _print_json(obj) -> None:
 
 def cmd_design(args) -> int:
     from .experiments import design_demo
-    from .process import FOPTD
+    from .models.process import FOPTD
 
     cases = None
     if args.foptd:
@@ -88,10 +88,10 @@ PROCESS_COLUMNS = ["scenario", "controller", "iae", "overshoot", "overshoot_late
 
 
 def _processes(out: Path, seed: int = 0) -> tuple[list[dict], list[Path]]:
-    from .experiments import processes
+    from .experiments import process_scenarios
 
-    rows, runs = processes.run(seed=seed)
-    figures = [processes.figure(sc, series, out) for sc, series in runs.values()]
+    rows, runs = process_scenarios.run(seed=seed)
+    figures = [process_scenarios.figure(sc, series, out) for sc, series in runs.values()]
     return rows, figures
 
 

@@ -35,12 +35,12 @@ import numpy as np
 
 from .. import _checks
 from ..controllers import AIMC, IMC, PID
-from ..tuning import PIDGains
+from ..design.pid_rules import PIDGains
 from ..uav.dynamics import N_CMD
 from ..uav.params import AircraftParams
 from ..uav.trim import trim
+from .loop_design import AutopilotDesign
 from .track import StandardTrack
-from .tuning import AutopilotDesign
 
 INNER = ("imc", "aimc", "pid")
 #: Corners (rad/s) of the band-pass filter on the AIMC estimator's data. The high-pass at
@@ -83,7 +83,7 @@ class Autopilot:
     Parameters
     ----------
     design : AutopilotDesign
-        Gains and models (:func:`~aimc.autoland.tuning.design_autopilot`).
+        Gains and models (:func:`~aimc.autoland.loop_design.design_autopilot`).
     params : AircraftParams
         The aircraft (gear geometry and surface limits are read from it).
     inner : {"imc", "aimc", "pid"}

@@ -34,8 +34,8 @@ from ..uav.params import AircraftParams, load_params
 from ..uav.trim import trim
 from ..uav.wind import Wind
 from .autopilot import INNER, Autopilot
+from .loop_design import AutopilotDesign, design_autopilot
 from .track import StandardTrack
-from .tuning import AutopilotDesign, design_autopilot
 
 START_BEFORE_ARRIVAL = 300.0  # m
 STOP_SPEED = 0.5  # m/s

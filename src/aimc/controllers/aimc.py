@@ -47,10 +47,10 @@ from numba import prange
 
 from .. import _checks
 from .._jit import kernel
-from ..arx import ARX
-from ..filter_law import AdaptiveFilterLaw
-from ..imc_discrete import _quadratic_roots, design_kernel
-from ..rls import RecursiveLeastSquares
+from ..adaptation.filter_law import AdaptiveFilterLaw
+from ..adaptation.rls import RecursiveLeastSquares
+from ..design.discrete import _quadratic_roots, design_kernel
+from ..models.arx import ARX
 from .imc import IMC
 from .mrac import MRAC
 

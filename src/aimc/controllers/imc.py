@@ -22,9 +22,9 @@ from scipy import signal
 
 from .. import _checks
 from .._jit import kernel
-from ..arx import ARX
-from ..imc_discrete import DiscreteIMCDesign, design_imc_discrete
-from ..process import DelayedTF
+from ..design.discrete import DiscreteIMCDesign, design_imc_discrete
+from ..models.arx import ARX
+from ..models.process import DelayedTF
 from ._base import BatchController
 
 

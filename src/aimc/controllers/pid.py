@@ -25,7 +25,7 @@ from numba import prange
 
 from .. import _checks
 from .._jit import kernel
-from ..tuning import PIDGains
+from ..design.pid_rules import PIDGains
 from ._base import BatchController
 
 # State columns

@@ -14,11 +14,11 @@ from pathlib import Path
 import control
 import numpy as np
 
-from ..frequency import frequency_grid, loop_margins
-from ..imc import design_imc, robust_lambda
-from ..process import FOPTD, SOPTD, DelayedTF
-from ..reduction import half_rule
-from ..tuning import amigo_pi, amigo_pid, imc_pid, simc_pi, ziegler_nichols
+from ..design.continuous import design_imc, robust_lambda
+from ..design.frequency import frequency_grid, loop_margins
+from ..design.pid_rules import amigo_pi, amigo_pid, imc_pid, simc_pi, ziegler_nichols
+from ..models.process import FOPTD, SOPTD, DelayedTF
+from ..models.reduction import half_rule
 
 GAIN_UNCERTAINTY = 0.2
 DELAY_UNCERTAINTY = 0.3

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..arx import ARX
-from ..identification import ARXEstimator, InstrumentalVariableARX
+from ..adaptation.identification import ARXEstimator, InstrumentalVariableARX
+from ..models.arx import ARX
 
 PAPER_PROCESS = ARX(a=[1.5, 0.6], b=[2.0, -1.4], nk=1)
 NAMES = ("a1", "a2", "b1", "b2")

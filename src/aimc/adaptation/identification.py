@@ -2,10 +2,10 @@
 
 :class:`ARXEstimator` builds the regressor ``φ(k−1) = [−y(k−1) … −y(k−na), u(k−nk) …
 u(k−nk−nb+1)]`` from the stream of inputs and outputs and feeds it to
-:class:`~aimc.rls.RecursiveLeastSquares`. :class:`InstrumentalVariableARX` is the recursive
-instrumental-variable estimator with an auxiliary model, which stays consistent when the output
-is measured with noise (plain least squares is then biased: the equation error ``A(q⁻¹) v`` is
-correlated with the regressor).
+:class:`~aimc.adaptation.rls.RecursiveLeastSquares`. :class:`InstrumentalVariableARX` is the
+recursive instrumental-variable estimator with an auxiliary model, which stays consistent when
+the output is measured with noise (plain least squares is then biased: the equation error
+``A(q⁻¹) v`` is correlated with the regressor).
 
 Calling convention, for both: ``update(u, y)`` takes ``u = u(k−1)``, the input applied over the
 last sample interval, and ``y = y(k)``, the output measured now — the order in which a control
@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _checks
-from .arx import ARX
+from .. import _checks
+from ..models.arx import ARX
 from .rls import RecursiveLeastSquares, as_covariance
 
 
@@ -68,9 +68,9 @@ class ARXEstimator:
     batch : int, optional
         Identify N independent streams at once (inputs of shape (N,)).
     **rls_options
-        Passed to :class:`~aimc.rls.RecursiveLeastSquares` (``theta0``, ``f0``, ``forgetting``,
-        ``forgetting_rate``, ``trace_min``, ``trace_max``, ``bounds``, ``dead_zone``,
-        ``on_nonfinite`` …).
+        Passed to :class:`~aimc.adaptation.rls.RecursiveLeastSquares` (``theta0``, ``f0``,
+        ``forgetting``, ``forgetting_rate``, ``trace_min``, ``trace_max``, ``bounds``,
+        ``dead_zone``, ``on_nonfinite`` …).
 
     Examples
     --------

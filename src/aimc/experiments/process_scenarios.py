@@ -17,7 +17,7 @@ Metrics: IAE over the run; the worst overshoot and settling time (±2 % band) ov
 steps after the plant has changed (from 240 s for the jumps, 360 s for the drift), and
 ``overshoot_late`` without the first of those steps; ``model_following_iae``, the IAE
 between y and the designed closed loop ``G+ f r`` of the nominal IMC design — what adaptation is
-meant to restore; ``stable`` as in :mod:`aimc.metrics`.
+meant to restore; ``stable`` as in :mod:`aimc.sim.metrics`.
 """
 
 from __future__ import annotations
@@ -30,11 +30,11 @@ import control
 import numpy as np
 
 from ..controllers import AIMC, IMC, PID
-from ..metrics import setpoint_transients
-from ..process import FOPTD, DelayedTF
-from ..reduction import half_rule
-from ..simulation import Disturbance, SimulationError, simulate
-from ..tuning import imc_pid, simc_pi, ziegler_nichols
+from ..design.pid_rules import imc_pid, simc_pi, ziegler_nichols
+from ..models.process import FOPTD, DelayedTF
+from ..models.reduction import half_rule
+from ..sim.engine import Disturbance, SimulationError, simulate
+from ..sim.metrics import setpoint_transients
 
 DT = 0.5
 T_FINAL = 720.0

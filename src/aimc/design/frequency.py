@@ -14,8 +14,8 @@ import control
 import numpy as np
 from scipy import optimize
 
-from . import _checks
-from .process import DelayedTF, as_model
+from .. import _checks
+from ..models.process import DelayedTF, as_model
 
 
 def frequency_grid(model: DelayedTF, points: int = 4000, decades: float = 3.0) -> np.ndarray:

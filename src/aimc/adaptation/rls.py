@@ -39,8 +39,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from . import _checks
-from ._jit import kernel
+from .. import _checks
+from .._jit import kernel
 
 _INF = np.inf
 

@@ -26,9 +26,9 @@ import control
 import numpy as np
 from numba import njit, prange
 
-from . import _checks
-from ._jit import kernel
-from .arx import ARX
+from .. import _checks
+from .._jit import kernel
+from ..models.arx import ARX
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,9 +22,9 @@ import control
 import numpy as np
 from scipy import special
 
-from . import _checks
+from .. import _checks
+from ..models.process import DelayedTF, as_model, check_tf
 from .frequency import frequency_grid
-from .process import DelayedTF, as_model, check_tf
 
 #: Roots whose real part is within this fraction of their magnitude (or of 1 for roots near the
 #: origin) of the imaginary axis are treated as lying on it.

@@ -28,10 +28,10 @@ import numpy as np
 from numba import njit, prange
 from scipy import linalg, signal
 
-from . import _checks
-from ._jit import kernel
-from .arx import ARX
-from .process import FOPTD, SOPTD, DelayedTF
+from .. import _checks
+from .._jit import kernel
+from ..models.arx import ARX
+from ..models.process import FOPTD, SOPTD, DelayedTF
 
 #: A delay within this many samples of a whole number counts as whole.
 SAMPLE_TOLERANCE = 1e-9

@@ -18,7 +18,7 @@ import control
 import numpy as np
 from scipy import signal
 
-from . import _checks
+from .. import _checks
 
 #: Coefficients smaller than this fraction of the largest one are treated as exact zeros when a
 #: transfer function is converted to ARX form (round-off from polynomial algebra).

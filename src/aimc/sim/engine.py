@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _checks
+from .. import _checks
 from .metrics import step_metrics
 from .plants import as_plant
 
@@ -113,7 +113,7 @@ class SimulationResult:
     r, y, y_meas, u : reference, process output (with output disturbance), measured output and
         applied input
     signals : dict of the controller's own signals (``ym``, ``lam``, ``theta``, ``status`` …)
-    metrics : dict of the metrics in :mod:`aimc.metrics` (floats, or (N,) arrays for a batch)
+    metrics : dict of the metrics in :mod:`aimc.sim.metrics` (floats, or (N,) arrays for a batch)
     """
 
     t: np.ndarray
@@ -150,7 +150,7 @@ def simulate(
     Parameters
     ----------
     plant : FOPTD, SOPTD, DelayedTF, ARX, python-control system or plant object
-        See :func:`aimc.plants.as_plant`. Time-varying FOPTD/SOPTD parameters act as drift.
+        See :func:`aimc.sim.plants.as_plant`. Time-varying FOPTD/SOPTD parameters act as drift.
     controller : object with ``reset()`` and ``step(r, y)``
         ``PID``, ``IMC``, ``AIMC``, ``MRAC`` or your own; its ``dt`` (if any) must equal ``dt``.
     t_final, dt : float

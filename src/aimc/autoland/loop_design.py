@@ -46,17 +46,18 @@ import control
 import numpy as np
 
 from .. import _checks
-from ..arx import ARX
-from ..imc import design_imc
-from ..process import DelayedTF
-from ..tuning import PIDGains, ZieglerNicholsGains, simc_pi, ziegler_nichols
+from ..design.continuous import design_imc
+from ..design.pid_rules import PIDGains, ZieglerNicholsGains, simc_pi, ziegler_nichols
+from ..models.arx import ARX
+from ..models.process import DelayedTF
 from ..uav.params import AircraftParams, load_params
 from ..uav.trim import LinearModel, TrimPoint, linearize, trim
 
 NOMINAL = {"airspeed": 50.0, "gamma": 0.0, "altitude": 4000.0}  # cruise (Table 1)
 LANDING = {"airspeed": 45.0, "gamma": -math.asin(2.0 / 45.0), "altitude": 50.0}
 DERIVATIVE_N = 10.0
-#: The Ziegler–Nichols row for the pitch and height loops (see :data:`aimc.tuning.ZIEGLER_NICHOLS`)
+#: The Ziegler–Nichols row for the pitch and height loops
+#: (see :data:`aimc.design.pid_rules.ZIEGLER_NICHOLS`)
 OUTER_RULE = "pid-no-overshoot"
 SPEED_TAU_C = 3.0  # s
 ROLL_WN, ROLL_ZETA = 5.0, 0.7

@@ -19,7 +19,7 @@ import control
 import numpy as np
 from scipy import linalg, signal
 
-from . import _checks
+from .. import _checks
 from .arx import ARX
 
 #: Delays within this many samples of an integer count are treated as an integer number of samples.

@@ -37,8 +37,8 @@ from __future__ import annotations
 import numpy as np
 from numba import prange
 
-from . import _checks
-from ._jit import kernel
+from .. import _checks
+from .._jit import kernel
 
 # State columns: integral, r(k−1), step size, sign of e at the episode start, reached (t_r
 # passed), settled (t_s passed), time inside the band.

@@ -27,9 +27,9 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from . import _checks
+from .. import _checks
+from ..models.process import as_model
 from .frequency import ultimate_point
-from .process import as_model
 
 
 @dataclass(frozen=True)
@@ -277,7 +277,7 @@ def ziegler_nichols(G, delay: float = 0.0, kind: str = "pid") -> ZieglerNicholsG
     """Ziegler–Nichols closed-loop (ultimate-sensitivity) tuning from a model.
 
     The ultimate gain Ku and period Pu come from the model's exact phase crossover
-    (:func:`aimc.frequency.ultimate_point`; the delay is not approximated). Then
+    (:func:`aimc.design.frequency.ultimate_point`; the delay is not approximated). Then
 
     ========================  ==========  ===========  ==========
     kind                      kp          ti           td
