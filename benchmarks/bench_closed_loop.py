@@ -8,7 +8,7 @@ import time
 import control
 import numpy as np
 
-from aimc import AIMC, FOPTD, IMC, PID, PIDGains, simulate
+from aimc import AIMC, FOPTD, IMC, PID, ModelStructure, PIDGains, simulate
 
 TITLE = "Closed loop (single run: µs per step; batch of 10,000: ns per loop-step)"
 
@@ -59,19 +59,22 @@ def run() -> list[dict]:
     base_d = _timed(ct_discrete, 1) / n_single * 1e6
     base_c = _timed(ct_continuous, 1) / n_single * 1e6
     makers = {
-        "PID": lambda: PID(GAINS, DT),
-        "IMC": lambda: IMC(PLANT, 2.0, DT),
-        "AIMC (3 parameters)": lambda: AIMC(FOPTD(2.0, 10.0, 0.25), 2.0, DT),
-        "AIMC (4 parameters)": lambda: AIMC(FOPTD(2.0, 10.0, 0.25), 2.0, DT, na=2, nb=2, nk=3),
-        "AIMC + adaptive λ + MRAC": lambda: AIMC(FOPTD(2.0, 10.0, 0.25), 2.0, DT,
-                                                 adaptive_lambda=True, mrac=True),
+        "PID": lambda batch=None: PID(GAINS, DT, batch=batch),
+        "IMC": lambda batch=None: IMC(PLANT, 2.0, DT, batch=batch),
+        "AIMC (3 parameters)": lambda batch=None: AIMC(FOPTD(2.0, 10.0, 0.25), 2.0, DT,
+                                                       batch=batch),
+        "AIMC (4 parameters)": lambda batch=None: AIMC(
+            FOPTD(2.0, 10.0, 0.25), 2.0, DT, batch=batch,
+            structure=ModelStructure(na=2, nb=2, nk=3)),
+        "AIMC + adaptive λ + MRAC": lambda batch=None: AIMC(
+            FOPTD(2.0, 10.0, 0.25), 2.0, DT, batch=batch, adaptive_lambda=True, mrac=True),
     }
     for name, make in makers.items():
         plant = FOPTD(2.0, 10.0, 0.25) if name.startswith("AIMC") else PLANT
         single = _timed(lambda make=make, plant=plant: simulate(
             plant, make(), t_final, DT)) / n_single * 1e6
         batch = _timed(lambda make=make, plant=plant: simulate(
-            plant, make(), (n_batch - 1) * DT, DT, batch=N), 2) / (n_batch * N) * 1e9
+            plant, make(N), (n_batch - 1) * DT, DT), 2) / (n_batch * N) * 1e9
         row = {"loop": name, "single µs/step": single, "batch ns/loop-step": batch}
         if name == "PID":
             row["python-control discrete µs/step"] = base_d

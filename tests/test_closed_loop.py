@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from aimc import AIMC, ARX, FOPTD, IMC, MRAC, PID, DelayedTF, PIDGains, imc_pid, simulate
+from aimc.controllers import EstimatorOptions, SupervisorOptions
 from aimc.sim.engine import Disturbance, SimulationError, step_at
+from aimc.sim.plants import NonlinearPlant
 
 DT = 0.5
 NOMINAL = FOPTD(1.0, 10.0, 2.0)
@@ -108,10 +110,10 @@ def test_aimc_reconverges_and_beats_imc_after_gain_jumps():
 
 def test_aimc_supervisor_refuses_an_unstable_estimate():
     # An unstable estimate (a1 pushed beyond -1 by bounds on the estimator) must not be used.
-    ctrl = AIMC(NOMINAL, 2.0, DT, estimator_options={"bounds": ([-1.2, 0], [-1.05, 1])})
     with pytest.raises(ValueError, match="theta0 must lie within bounds"):
-        simulate(NOMINAL, ctrl, 50.0, DT)
-    ctrl = AIMC(NOMINAL, 2.0, DT, pole_limit=0.9)  # every estimate has its pole at 0.95
+        AIMC(NOMINAL, 2.0, DT, estimator=EstimatorOptions(bounds=([-1.2, 0], [-1.05, 1])))
+    # every estimate has its pole at 0.95
+    ctrl = AIMC(NOMINAL, 2.0, DT, supervisor=SupervisorOptions(pole_limit=0.9))
     res = simulate(jump_plant(2.0), ctrl, 400.0, DT, reference=square)
     assert res.metrics["supervisor"]["updated"] == 0
     assert res.metrics["supervisor"]["unstable"] > 0
@@ -131,14 +133,15 @@ def test_mrac_reproduces_astrom_wittenmark_example():
 
 
 @pytest.mark.parametrize("make", [
-    lambda: PID(imc_pid(1.0, 10.0, 2.0, 2.0).with_derivative_filter(), DT),
-    lambda: IMC(NOMINAL, 2.0, DT),
-    lambda: AIMC(NOMINAL, 2.0, DT, adaptive_lambda=True, mrac=True),
+    lambda batch=None: PID(imc_pid(1.0, 10.0, 2.0, 2.0).with_derivative_filter(), DT,
+                           batch=batch),
+    lambda batch=None: IMC(NOMINAL, 2.0, DT, batch=batch),
+    lambda batch=None: AIMC(NOMINAL, 2.0, DT, adaptive_lambda=True, mrac=True, batch=batch),
 ])
 def test_batch_of_runs_equals_single_runs(make):
     kwargs = dict(reference=square, noise=0.01,
                   disturbance=Disturbance(input=step_at(100.0, 0.3)))
-    batch = simulate(jump_plant(1.5), make(), 300.0, DT, seed=[3, 4, 5], **kwargs)
+    batch = simulate(jump_plant(1.5), make(3), 300.0, DT, seed=[3, 4, 5], **kwargs)
     for i, s in enumerate((3, 4, 5)):
         single = simulate(jump_plant(1.5), make(), 300.0, DT, seed=s, **kwargs)
         np.testing.assert_allclose(batch.y[:, i], single.y, rtol=1e-12, atol=1e-12)
@@ -147,25 +150,23 @@ def test_batch_of_runs_equals_single_runs(make):
 
 
 def test_big_batch_threaded_kernels_equal_small_batch():
-    big = simulate(jump_plant(2.0), AIMC(NOMINAL, 2.0, DT), 100.0, DT, reference=square,
-                   noise=0.01, seed=0, batch=2100)
-    small = simulate(jump_plant(2.0), AIMC(NOMINAL, 2.0, DT), 100.0, DT, reference=square,
-                     noise=0.01, seed=2000, batch=3)
+    big = simulate(jump_plant(2.0), AIMC(NOMINAL, 2.0, DT, batch=2100), 100.0, DT,
+                   reference=square, noise=0.01, seed=0)
+    small = simulate(jump_plant(2.0), AIMC(NOMINAL, 2.0, DT, batch=3), 100.0, DT,
+                     reference=square, noise=0.01, seed=2000)
     np.testing.assert_allclose(big.y[:, 2000:2003], small.y, rtol=1e-12, atol=1e-12)
 
 
 def test_nonfinite_measurement_is_reported_with_step_and_member():
-    from aimc.sim.plants import NonlinearPlant
-
     def f(x, u, t):  # member 1's sensor fails at t = 5 s
         dx = -x + u[:, None]
         if t > 4.6:  # the RK4 stages of the step from 4.5 s to 5 s
             dx[1] = np.nan
         return dx
 
-    plant = NonlinearPlant(f, x0=[0.0], dt=DT)
+    plant = NonlinearPlant(f, x0=[0.0], dt=DT, batch=3)
     with pytest.raises(SimulationError, match=r"sample 10 \(t = 5 s\) for batch members \[1\]"):
-        simulate(plant, IMC(NOMINAL, 2.0, DT), 20.0, DT, batch=3)
+        simulate(plant, IMC(NOMINAL, 2.0, DT, batch=3), 20.0, DT)
     with pytest.raises(ValueError, match=r"disturbance\.output must be finite"):
         simulate(NOMINAL, IMC(NOMINAL, 2.0, DT), 20.0, DT, disturbance={"output": np.nan})
 
@@ -176,17 +177,25 @@ def test_bad_arguments():
     with pytest.raises(ValueError, match="differs from the simulation"):
         simulate(NOMINAL, IMC(NOMINAL, 2.0, DT), 10.0, 0.1)
     with pytest.raises(ValueError, match="batch=2 but 3 seeds"):
-        simulate(NOMINAL, IMC(NOMINAL, 2.0, DT), 10.0, DT, seed=[1, 2, 3], batch=2)
+        simulate(NOMINAL, IMC(NOMINAL, 2.0, DT, batch=2), 10.0, DT, seed=[1, 2, 3], batch=2)
+    with pytest.raises(ValueError, match="controller was built with batch=None, the run has "
+                                         "batch=3"):
+        simulate(NOMINAL, IMC(NOMINAL, 2.0, DT), 10.0, DT, seed=[1, 2, 3])
+    with pytest.raises(ValueError, match="plant was built with batch=2, the run has batch=3"):
+        simulate(NonlinearPlant(lambda x, u, t: -x, [0.0], DT, batch=2),
+                 IMC(NOMINAL, 2.0, DT, batch=3), 10.0, DT)
     with pytest.raises(ValueError, match="reference must give one value per sample"):
         simulate(NOMINAL, IMC(NOMINAL, 2.0, DT), 10.0, DT, reference=np.ones(5))
     with pytest.raises(ValueError, match="disturbance keys"):
         simulate(NOMINAL, IMC(NOMINAL, 2.0, DT), 10.0, DT, disturbance={"load": 1.0})
     with pytest.raises(ValueError, match="stable"):
         IMC(FOPTD(1.0, 10.0, 2.0).discretize(DT).__class__(a=[-1.2], b=[1.0], dt=DT), 2.0, DT)
-    ctrl = IMC(NOMINAL, 2.0, DT)
+    ctrl = IMC(NOMINAL, 2.0, DT, batch=2)
     ctrl.step(np.ones(2), np.zeros(2))
-    with pytest.raises(ValueError, match="batch size changed"):
+    with pytest.raises(ValueError, match=r"built with batch=2: y must have shape \(2,\)"):
         ctrl.step(np.ones(3), np.zeros(3))
+    with pytest.raises(ValueError, match="built with batch=None: r and y must be numbers"):
+        IMC(NOMINAL, 2.0, DT).step(np.ones(2), np.zeros(2))
     with pytest.raises(ValueError, match="r and y must be finite"):
         IMC(NOMINAL, 2.0, DT).step(1.0, np.nan)
 
@@ -237,3 +246,27 @@ def test_band_pass_prefilter_keeps_measurement_noise_out_of_a_fast_sampled_estim
 def test_prefilter_rejects_bad_corners(bad):
     with pytest.raises(ValueError, match="prefilter must be"):
         AIMC(NOMINAL, 2.0, DT, prefilter=bad)
+
+
+@pytest.mark.parametrize("cls", [IMC, AIMC])
+def test_controllers_take_a_transfer_function_with_a_delay(cls):
+    # K e^{-θs}/(Ts+1) as a python-control TransferFunction plus delay= is the FOPTD itself.
+    tf = cls(control.tf([1.0], [10.0, 1.0]), 2.0, DT, delay=2.0)
+    fo = cls(NOMINAL, 2.0, DT)
+    np.testing.assert_allclose(tf.model.theta, fo.model.theta, rtol=1e-12)
+    a = simulate(NOMINAL, tf, 60.0, DT, reference=square)
+    b = simulate(NOMINAL, fo, 60.0, DT, reference=square)
+    np.testing.assert_allclose(a.u, b.u, rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError, match="already carries its delay"):
+        cls(NOMINAL, 2.0, DT, delay=1.0)
+    with pytest.raises(TypeError, match="TransferFunction"):
+        cls("tank", 2.0, DT)
+
+
+def test_result_signals_are_explicit_fields():
+    res = simulate(NOMINAL, AIMC(NOMINAL, 2.0, DT), 20.0, DT)
+    assert res.ym.shape == res.y.shape and res.theta.shape == (res.t.size, 2)
+    np.testing.assert_array_equal(res.dhat, res.signals["dhat"])
+    assert simulate(NOMINAL, PID(PIDGains(1.0, 10.0), DT), 5.0, DT).ym is None
+    with pytest.raises(AttributeError):
+        res.not_a_signal  # noqa: B018

@@ -6,8 +6,8 @@ import pytest
 from aimc import AdaptiveFilterLaw
 
 
-def run(law, r, y, ym, dt):
-    return np.array([law.step(ri, yi, mi, dt) for ri, yi, mi in zip(r, y, ym, strict=True)])
+def run(law, r, y, ym):
+    return np.array([law.step(ri, yi, mi) for ri, yi, mi in zip(r, y, ym, strict=True)])
 
 
 def test_matches_hand_quadrature_of_eq17_over_the_window():
@@ -15,8 +15,8 @@ def test_matches_hand_quadrature_of_eq17_over_the_window():
     t = np.arange(0, 20, dt)
     y = 1 - np.exp(-t) * np.cos(2 * t)  # overshoots: reaches 1 at t = π/4
     ym = 0.8 * y + 0.01  # a model with a 20 % gain error
-    law = AdaptiveFilterLaw(lam0=0.5, lam_max=100.0)
-    lam = run(law, np.ones_like(t), y, ym, dt)
+    law = AdaptiveFilterLaw(lam0=0.5, dt=dt, lam_max=100.0)
+    lam = run(law, np.ones_like(t), y, ym)
     e = 1 - y
     k_r = int(np.argmax(e <= 0))  # first sample with e <= 0
     inside = np.abs(e) <= 0.02
@@ -31,21 +31,21 @@ def test_matches_hand_quadrature_of_eq17_over_the_window():
 def test_perfect_model_keeps_lambda0():
     t = np.arange(0, 10, 0.05)
     y = 1 - np.exp(-t) * np.cos(3 * t)
-    law = AdaptiveFilterLaw(lam0=2.0)
-    assert np.all(run(law, np.ones_like(t), y, y, 0.05) == 2.0)
+    law = AdaptiveFilterLaw(lam0=2.0, dt=0.05)
+    assert np.all(run(law, np.ones_like(t), y, y) == 2.0)
 
 
 def test_lambda_is_bounded():
     t = np.arange(0, 10, 0.05)
     y = 1 - np.exp(-t) * np.cos(3 * t)
-    law = AdaptiveFilterLaw(lam0=1.0, lam_max=3.0)
-    assert run(law, np.ones_like(t), y, 0.05 * y, 0.05).max() == 3.0
+    law = AdaptiveFilterLaw(lam0=1.0, dt=0.05, lam_max=3.0)
+    assert run(law, np.ones_like(t), y, 0.05 * y).max() == 3.0
 
 
 def test_model_output_at_zero_is_floored():
-    law = AdaptiveFilterLaw(lam0=1.0, lam_max=1e9)
-    law.step(1.0, 0.0, 0.0, 0.1)
-    lam = law.step(1.0, 1.5, 0.0, 0.1)  # reached, |y - ym|/floor = 1.5/0.01
+    law = AdaptiveFilterLaw(lam0=1.0, dt=0.1, lam_max=1e9)
+    law.step(1.0, 0.0, 0.0)
+    lam = law.step(1.0, 1.5, 0.0)  # reached, |y - ym|/floor = 1.5/0.01
     assert lam == pytest.approx(1.0 * (1 + 0.5 * 150.0 * 0.1))
 
 
@@ -53,13 +53,13 @@ def test_episode_and_cumulative_memory():
     def transient(law, r0, r1):
         lam = []
         for y in (r0, r0 + 1.2 * (r1 - r0), r1):
-            lam.append(law.step(r1, y, 0.5 * y, 0.1))
+            lam.append(law.step(r1, y, 0.5 * y))
         return lam
 
-    episode = AdaptiveFilterLaw(lam0=1.0)
-    cumulative = AdaptiveFilterLaw(lam0=1.0, memory="cumulative")
+    episode = AdaptiveFilterLaw(lam0=1.0, dt=0.1)
+    cumulative = AdaptiveFilterLaw(lam0=1.0, dt=0.1, memory="cumulative")
     for law in (episode, cumulative):
-        law.step(0.0, 0.0, 0.0, 0.1)
+        law.step(0.0, 0.0, 0.0)
     first = [transient(law, 0.0, 1.0)[-1] for law in (episode, cumulative)]
     second = [transient(law, 1.0, 2.0)[-1] for law in (episode, cumulative)]
     assert first[0] == first[1] > 1.0
@@ -69,30 +69,33 @@ def test_episode_and_cumulative_memory():
 def test_batch_equals_single_laws():
     t = np.arange(0, 8, 0.05)
     ys = np.stack([1 - np.exp(-t * a) * np.cos(2 * t) for a in (0.5, 1.0, 2.0)])
-    batch = AdaptiveFilterLaw(lam0=1.0)
-    lam_b = np.array([batch.step(np.ones(3), ys[:, k], 0.7 * ys[:, k] + 0.01, 0.05)
+    batch = AdaptiveFilterLaw(lam0=1.0, dt=0.05, batch=3)
+    lam_b = np.array([batch.step(np.ones(3), ys[:, k], 0.7 * ys[:, k] + 0.01)
                       for k in range(t.size)])
     for i in range(3):
-        single = AdaptiveFilterLaw(lam0=1.0)
-        lam_s = run(single, np.ones(t.size), ys[i], 0.7 * ys[i] + 0.01, 0.05)
+        single = AdaptiveFilterLaw(lam0=1.0, dt=0.05)
+        lam_s = run(single, np.ones(t.size), ys[i], 0.7 * ys[i] + 0.01)
         np.testing.assert_array_equal(lam_b[:, i], lam_s)
 
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [({"lam0": 0.0}, "lam0 must be > 0"), ({"lam0": 1.0, "lam_max": 0.5}, "lam_min <= lam0"),
-     ({"lam0": 1.0, "settle_band": 1.5}, "settle_band"), ({"lam0": 1.0, "memory": "x"}, "memory")],
+     ({"lam0": 1.0, "settle_band": 1.5}, "settle_band"), ({"lam0": 1.0, "memory": "x"}, "memory"),
+     ({"lam0": 1.0, "dt": 0.0}, "dt must be > 0"), ({"lam0": 1.0, "batch": 0}, "batch")],
 )
 def test_bad_configuration(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        AdaptiveFilterLaw(**kwargs)
+        AdaptiveFilterLaw(**{"dt": 0.1, **kwargs})
 
 
 def test_bad_step_input():
-    law = AdaptiveFilterLaw(1.0)
+    law = AdaptiveFilterLaw(1.0, 0.1)
     with pytest.raises(ValueError, match="y must be finite"):
-        law.step(1.0, np.nan, 0.0, 0.1)
-    with pytest.raises(ValueError, match="dt must be > 0"):
-        law.step(1.0, 0.0, 0.0, 0.0)
-    with pytest.raises(ValueError, match="one shape"):
-        law.step(np.ones(2), np.ones(3), np.ones(3), 0.1)
+        law.step(1.0, np.nan, 0.0)
+    with pytest.raises(ValueError, match=r"r must have shape \(\)"):
+        law.step(np.ones(2), 1.0, 1.0)
+    batch = AdaptiveFilterLaw(1.0, 0.1, batch=3)
+    with pytest.raises(ValueError, match=r"r must have shape \(3,\)"):
+        batch.step(np.ones(2), np.ones(3), np.ones(3))
+    assert law.lam == 1.0  # refused steps change nothing

@@ -12,7 +12,7 @@ from .adaptation import (
     InstrumentalVariableARX,
     RecursiveLeastSquares,
 )
-from .controllers import AIMC, IMC, MRAC, PID
+from .controllers import AIMC, IMC, MRAC, PID, EstimatorOptions, ModelStructure, SupervisorOptions
 from .design import (
     DiscreteIMCDesign,
     Factorization,
@@ -55,15 +55,18 @@ __all__ = [
     "DelayedTF",
     "DiscreteIMCDesign",
     "Disturbance",
+    "EstimatorOptions",
     "Factorization",
     "IMCDesign",
     "InstrumentalVariableARX",
     "LoopMargins",
+    "ModelStructure",
     "NonlinearPlant",
     "PIDGains",
     "RecursiveLeastSquares",
     "SimulationError",
     "SimulationResult",
+    "SupervisorOptions",
     "UltimatePoint",
     "ZieglerNicholsGains",
     "amigo_pi",

@@ -81,3 +81,23 @@ def choice(name: str, value: object, allowed: tuple[str, ...]) -> str:
     if value not in allowed:
         raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {value!r}")
     return str(value)
+
+
+def limits(name: str, value: object) -> tuple[float, float]:
+    """Return ``value`` as a pair (low, high) with low < high (either end may be infinite;
+    ``None`` means no limits), or raise naming ``name``."""
+    if value is None:
+        return -math.inf, math.inf
+    try:
+        low, high = (float(v) for v in value)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a pair (low, high) of numbers; got {value!r}") from None
+    if math.isnan(low) or math.isnan(high) or not low < high:
+        raise ValueError(f"{name} must be (low, high) with low < high; got {value!r}")
+    return low, high
+
+
+def batch(name: str, value: object) -> int | None:
+    """Return ``value`` as a batch size (an int >= 1, or ``None`` for a single unbatched
+    element), or raise naming ``name``."""
+    return None if value is None else integer(name, value, minimum=1)

@@ -86,6 +86,10 @@ class AdaptiveFilterLaw:
     ----------
     lam0 : float
         Initial (and, with episode memory, baseline) filter time constant λ0 (s, > 0).
+    dt : float
+        Sample time (s, > 0).
+    batch : int, optional
+        Number of members N (``None``: one law on floats).
     lam_min, lam_max : float, optional
         Bounds on λ; defaults λ0 and 10·λ0.
     settle_band : float, default 0.02
@@ -102,18 +106,21 @@ class AdaptiveFilterLaw:
 
     Examples
     --------
-    >>> law = AdaptiveFilterLaw(lam0=1.0)
-    >>> lam = [law.step(r=1.0, y=y, ym=0.5 * y if y else 0.0, dt=0.1)
+    >>> law = AdaptiveFilterLaw(lam0=1.0, dt=0.1)
+    >>> lam = [law.step(r=1.0, y=y, ym=0.5 * y if y else 0.0)
     ...        for y in (0.0, 0.5, 1.1, 1.05, 1.0)]
     >>> [round(x, 3) for x in lam]
     [1.0, 1.0, 1.01, 1.015, 1.015]
     """
 
-    def __init__(self, lam0: float, *, lam_min: float | None = None,
-                 lam_max: float | None = None, settle_band: float = 0.02,
-                 settle_time: float = 0.0, ym_floor: float | None = None, kappa: float = 1.0,
-                 memory: str = "episode", step_threshold: float = 1e-9):
+    def __init__(self, lam0: float, dt: float, *, batch: int | None = None,
+                 lam_min: float | None = None, lam_max: float | None = None,
+                 settle_band: float = 0.02, settle_time: float = 0.0,
+                 ym_floor: float | None = None, kappa: float = 1.0, memory: str = "episode",
+                 step_threshold: float = 1e-9):
         self.lam0 = _checks.positive("lam0", lam0)
+        self.dt = _checks.positive("dt", dt)
+        self.batch = _checks.batch("batch", batch)
         self.lam_min = self.lam0 if lam_min is None else _checks.positive("lam_min", lam_min)
         self.lam_max = 10 * self.lam0 if lam_max is None else _checks.positive("lam_max", lam_max)
         if not self.lam_min <= self.lam0 <= self.lam_max:
@@ -127,68 +134,61 @@ class AdaptiveFilterLaw:
         self.kappa = _checks.nonnegative("kappa", kappa)
         self.memory = _checks.choice("memory", memory, ("episode", "cumulative"))
         self.step_threshold = _checks.nonnegative("step_threshold", step_threshold)
-        self.reset()
-
-    def reset(self) -> None:
-        """Back to λ0, no episode in progress."""
-        self._S = None
-        self._lam = None
-
-    @property
-    def lam(self) -> np.ndarray | float:
-        """The current λ (λ0 before the first step)."""
-        if self._lam is None:
-            return self.lam0
-        return float(self._lam[0]) if self._scalar else self._lam.copy()
-
-    @property
-    def integral(self) -> np.ndarray:
-        """The accumulated integral of eq. 17 (per member)."""
-        return np.zeros(1) if self._S is None else self._S[:, _INT].copy()
-
-    def step(self, r, y, ym, dt: float):
-        """Advance one sample; returns λ (a float, or an array for batch inputs).
-
-        Parameters
-        ----------
-        r, y, ym : float or array_like (N,)
-            Set point, process output and internal-model output.
-        dt : float
-            Sample time (s, > 0).
-        """
-        dt = _checks.positive("dt", dt)
-        r, y, ym = (np.asarray(v, dtype=float) for v in (r, y, ym))
-        if not (r.shape == y.shape == ym.shape):
-            raise ValueError(f"r, y and ym must have one shape; got {r.shape}, {y.shape}, "
-                             f"{ym.shape}")
-        for name, v in (("r", r), ("y", y), ("ym", ym)):
-            if not np.all(np.isfinite(v)):
-                raise ValueError(f"{name} must be finite; got {v}")
-        scalar = r.ndim == 0
-        r, y, ym = (np.ascontiguousarray(np.atleast_1d(v)) for v in (r, y, ym))
-        if self._S is None:
-            self._start(r, scalar)
-        elif r.shape[0] != self._S.shape[0]:
-            raise ValueError(f"r must keep the shape ({self._S.shape[0]},); got {r.shape}")
-        self.advance(r, y, ym, dt)
-        return self.lam
-
-    def _start(self, r: np.ndarray, scalar: bool) -> None:
-        self._scalar = scalar
-        self._S = np.zeros((r.size, 7))
-        self._S[:, _RP] = r  # the first episode's step is |r(0)|
-        self._S[:, _STEP] = np.abs(r)
-        self._lam = np.full(r.size, self.lam0)
-        self._kernel = law_kernel.pick(r.size)
+        N = 1 if self.batch is None else self.batch
+        self._kernel = law_kernel.pick(N)
         self._cfg = np.array([
             self.lam0, self.lam_min, self.lam_max, self.settle_band, self.settle_time,
             -1.0 if self.ym_floor is None else self.ym_floor, self.kappa,
             1.0 if self.memory == "cumulative" else 0.0, self.step_threshold,
         ])
+        self._S = np.zeros((N, 7))
+        self._lam = np.full(N, self.lam0)
+        self.reset()
 
-    def advance(self, r: np.ndarray, y: np.ndarray, ym: np.ndarray, dt: float) -> np.ndarray:
-        """The unchecked batch step used by controllers: (N,) float arrays in, λ (N,) out."""
-        if self._S is None:
-            self._start(r, False)
-        self._kernel(self._S, r, y, ym, dt, self._cfg, self._lam)
+    def reset(self) -> None:
+        """Back to λ0, no episode in progress."""
+        self._S[:] = 0.0
+        self._lam[:] = self.lam0
+        self._started = False
+
+    @property
+    def lam(self) -> np.ndarray | float:
+        """The current λ (λ0 before the first step): a float, or (N,) for a batch."""
+        return float(self._lam[0]) if self.batch is None else self._lam.copy()
+
+    @property
+    def integral(self) -> np.ndarray:
+        """The accumulated integral of eq. 17 (per member, shape (N,); N = 1 unbatched)."""
+        return self._S[:, _INT].copy()
+
+    def step(self, r, y, ym):
+        """Advance one sample, checked; returns λ (a float, or an (N,) array for a batch).
+
+        Parameters
+        ----------
+        r, y, ym : float or array_like (N,)
+            Set point, process output and internal-model output.
+        """
+        N = self._S.shape[0]
+        shape = () if self.batch is None else (N,)
+        arrays = []
+        for name, v in (("r", r), ("y", y), ("ym", ym)):
+            v = np.asarray(v, dtype=float)
+            if v.shape != shape:
+                raise ValueError(f"{name} must have shape {shape} (batch={self.batch}); got "
+                                 f"{v.shape}")
+            if not np.all(np.isfinite(v)):
+                raise ValueError(f"{name} must be finite; got {v}")
+            arrays.append(np.ascontiguousarray(v.reshape(N)))
+        self.advance(*arrays)
+        return self.lam
+
+    def advance(self, r: np.ndarray, y: np.ndarray, ym: np.ndarray) -> np.ndarray:
+        """The unchecked step used by controllers: (N,) float arrays in, the λ buffer (N,)
+        out."""
+        if not self._started:
+            self._S[:, _RP] = r  # the first episode's step is |r(0)|
+            self._S[:, _STEP] = np.abs(r)
+            self._started = True
+        self._kernel(self._S, r, y, ym, self.dt, self._cfg, self._lam)
         return self._lam

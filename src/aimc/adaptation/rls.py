@@ -307,6 +307,9 @@ class RecursiveLeastSquares:
         self._D = np.broadcast_to(D0, (N, n)).copy()
         self._lam = np.full(N, self.forgetting)
         self._err = np.zeros(N)
+        self._theta_ro, self._err_ro = self._theta.view(), self._err.view()
+        self._theta_ro.flags.writeable = False
+        self._err_ro.flags.writeable = False
         self.skipped = np.zeros(N, dtype=np.int64)
         self.n_updates = 0
 
@@ -376,6 +379,17 @@ class RecursiveLeastSquares:
         self._kernel(self._U, self._D, self._theta, self._lam, phi, y, self._bad, self._cfg,
                      self._lower, self._upper, self._U_reset, self._D_reset, self._err, self._work)
         self.n_updates += 1
+
+    @property
+    def theta_view(self) -> np.ndarray:
+        """θ̂ of every member, (N, n) (N = 1 for ``batch=None``), as a read-only view that
+        follows the estimator without copying (for controllers that read it every sample)."""
+        return self._theta_ro
+
+    @property
+    def prediction_error_view(self) -> np.ndarray:
+        """The a-priori error ε⁰ of the last update of every member, (N,), read-only view."""
+        return self._err_ro
 
     @property
     def factors(self) -> tuple[np.ndarray, np.ndarray]:

@@ -1,4 +1,14 @@
-"""What every controller shares: batch sizing from the first step, and input checks."""
+"""What every controller shares: the batch fixed at construction, checked and unchecked steps.
+
+Every controller (and every other online element of the toolkit) has one shape: ``dt`` and
+``batch`` are fixed when it is built, ``reset()`` returns it to rest, and one call per sample
+advances it. ``batch=None`` is a single controller that takes and returns floats; ``batch=N``
+runs N independent members on (N,) arrays.
+
+``step(r, y)`` checks its inputs; ``advance(r, y)`` is the unchecked hot-path step that the
+simulation engine and the autopilot call: it takes C-contiguous (N,) float64 arrays (N = 1 for
+``batch=None``) and returns an internal buffer, valid until the next call.
+"""
 
 from __future__ import annotations
 
@@ -8,66 +18,71 @@ from .. import _checks
 
 
 class BatchController:
-    """Base class: ``reset()`` forgets the batch size; the first ``step`` allocates state.
+    """Base class: ``dt`` and ``batch`` at construction, ``reset()``, ``step`` and ``advance``.
 
-    Subclasses implement ``_allocate(N)`` and ``_advance(r, y) -> u``, the unchecked step on
-    C-contiguous (N,) float arrays (it may return an internal buffer). ``step`` checks its
-    inputs and calls ``_advance``; the simulation engine, whose arrays are already checked,
-    calls ``_advance`` directly. ``log`` maps signal names to arrays that ``_advance`` updates in
-    place.
+    Subclasses implement ``_allocate(N)`` (called by ``reset``) and ``advance(r, y) -> u``.
+    ``log`` maps signal names to (N,) arrays that ``advance`` updates in place.
     """
 
-    def __init__(self, dt: float):
+    def __init__(self, dt: float, batch: int | None = None):
         self.dt = _checks.positive("dt", dt)
-        self._N: int | None = None
+        self.batch = _checks.batch("batch", batch)
         self.log: dict = {}
 
+    @property
+    def size(self) -> int:
+        """The number of members N (1 for ``batch=None``)."""
+        return 1 if self.batch is None else self.batch
+
     def reset(self) -> None:
-        """Forget all state; the next ``step`` starts from rest."""
-        self._N = None
+        """Forget all state; the next step starts from rest."""
         self.log = {}
+        self._allocate(self.size)
 
     def _allocate(self, N: int) -> None:  # pragma: no cover - overridden
         raise NotImplementedError
 
-    def _inputs(self, r, y) -> tuple[np.ndarray, np.ndarray, bool]:
+    def _inputs(self, r, y) -> tuple[np.ndarray, np.ndarray]:
+        """``r`` and ``y`` as C-contiguous (N,) arrays, checked against the batch."""
         r = np.asarray(r, dtype=float)
         y = np.asarray(y, dtype=float)
-        scalar = r.ndim == 0 and y.ndim == 0
-        r, y = np.atleast_1d(r), np.atleast_1d(y)
-        if r.shape != y.shape and r.size != 1:
-            raise ValueError(f"r and y must have one shape; got {r.shape} and {y.shape}")
-        r = np.broadcast_to(r, y.shape)
-        if y.ndim != 1:
-            raise ValueError(f"y must be a number or an (N,) array; got shape {y.shape}")
+        N = self.size
+        if self.batch is None:
+            if r.shape not in ((), (1,)) or y.shape not in ((), (1,)):
+                raise ValueError("this controller was built with batch=None: r and y must be "
+                                 f"numbers; got shapes {r.shape} and {y.shape}")
+        elif y.shape != (N,) or r.shape not in ((), (N,)):
+            raise ValueError(f"this controller was built with batch={N}: y must have shape "
+                             f"({N},) and r shape () or ({N},); got {y.shape} and {r.shape}")
+        r = np.broadcast_to(r.reshape(-1), (N,))
+        y = y.reshape(N)
         if not (np.all(np.isfinite(r)) and np.all(np.isfinite(y))):
             bad = np.flatnonzero(~(np.isfinite(r) & np.isfinite(y))).tolist()
             raise ValueError(f"r and y must be finite; non-finite for batch members {bad[:10]}")
-        if self._N is not None and y.size != self._N:
-            raise ValueError(f"batch size changed from {self._N} to {y.size}; call reset()")
-        return np.ascontiguousarray(r), np.ascontiguousarray(y), scalar
+        return np.ascontiguousarray(r), np.ascontiguousarray(y)
 
-    def ensure(self, N: int) -> None:
-        """Allocate the state for N members if not done since the last reset."""
-        if self._N is None:
-            self._allocate(N)
-            self._N = N
+    def _output(self, u: np.ndarray):
+        """A float for ``batch=None``, else a copy of the (N,) array."""
+        return float(u[0]) if self.batch is None else u.copy()
 
     def step(self, r, y):
-        """One sample: returns u (a float for float inputs, else an (N,) array)."""
-        r, y, scalar = self._inputs(r, y)
-        self.ensure(y.size)
-        return self._out(self._advance(r, y), scalar)
+        """One sample, checked: returns u (a float for ``batch=None``, else an (N,) array)."""
+        r, y = self._inputs(r, y)
+        return self._output(self.advance(r, y))
 
-    def _advance(self, r: np.ndarray, y: np.ndarray) -> np.ndarray:  # pragma: no cover
+    def advance(self, r: np.ndarray, y: np.ndarray) -> np.ndarray:  # pragma: no cover
+        """One sample, unchecked: (N,) float64 arrays in, the (N,) output buffer out."""
         raise NotImplementedError
-
-    @staticmethod
-    def _out(u: np.ndarray, scalar: bool):
-        return float(u[0]) if scalar else u.copy()
 
     def applied(self, u) -> None:
         """The input actually applied this sample (default: nothing to correct)."""
+
+    def _applied_array(self, u) -> np.ndarray:
+        """``u`` as an (N,) array, checked."""
+        u = np.asarray(u, dtype=float)
+        if u.size != self.size:
+            raise ValueError(f"u must have {self.size} value(s) (the batch); got shape {u.shape}")
+        return u.reshape(self.size)
 
     def summary(self) -> dict:
         """Totals over the run, merged into the simulation metrics."""

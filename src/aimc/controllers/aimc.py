@@ -41,6 +41,7 @@ Otherwise the status is ``updated``. Everything runs as compiled kernels over th
 from __future__ import annotations
 
 import math
+from dataclasses import asdict, dataclass
 
 import numpy as np
 from numba import prange
@@ -58,12 +59,13 @@ STATUS = ("updated", "insufficient-excitation", "unstable", "gain", "non-inverti
 
 
 @kernel
-def supervise_kernel(theta, err, phi, y, J, beta, margin, na, pole_limit, gain0, gain_lo, gain_hi,
+def supervise_kernel(theta, err, phi, y, J, weight, margin, na, pole_limit, gain0, gain_lo, gain_hi,
                      zc_re, zc_im, gainc, a, b, status, counts):
     """Accept θ̂ into the internal model (a, b) member by member, or keep the old one.
 
-    J[:, 0] and J[:, 1] are exponentially weighted mean squared a-priori prediction errors of
-    the estimate (``err``) and of the model in use (computed here on the same φ, y). The gain is
+    J[:, 0] and J[:, 1] are exponentially weighted (``weight``, the estimator's forgetting
+    factor) mean squared a-priori prediction errors of the estimate (``err``) and of the model
+    in use (computed here on the same φ, y). The gain is
     checked at steady state (``gain0``) and at z⁻¹ = ``zc`` on the unit circle (the design
     bandwidth, nominal magnitude ``gainc``).
     """
@@ -74,8 +76,8 @@ def supervise_kernel(theta, err, phi, y, J, beta, margin, na, pole_limit, gain0,
             e_mod -= a[m, i] * phi[m, i]
         for j in range(p - na):
             e_mod -= b[m, j] * phi[m, na + j]
-        J[m, 0] = beta * J[m, 0] + (1.0 - beta) * err[m] * err[m]
-        J[m, 1] = beta * J[m, 1] + (1.0 - beta) * e_mod * e_mod
+        J[m, 0] = weight * J[m, 0] + (1.0 - weight) * err[m] * err[m]
+        J[m, 1] = weight * J[m, 1] + (1.0 - weight) * e_mod * e_mod
         code = 0
         if J[m, 0] > (1.0 - margin) * J[m, 1]:
             code = 1
@@ -145,12 +147,76 @@ def _embed(model: ARX, na: int, nb: int, nk: int) -> np.ndarray:
     return np.concatenate([a, b])
 
 
+@dataclass(frozen=True)
+class ModelStructure:
+    """The identified model's structure ``A(q⁻¹) y = q^(-nk) B(q⁻¹) u`` (paper eq. 18); each
+    ``None`` takes the nominal model's. A wider B window (smaller nk, larger nb) lets the
+    estimate move the dead time."""
+
+    na: int | None = None
+    nb: int | None = None
+    nk: int | None = None
+
+
+@dataclass(frozen=True)
+class EstimatorOptions:
+    """Options of the recursive least-squares estimator (:class:`~aimc.RecursiveLeastSquares`)
+    besides the forgetting factor: the initial covariance F0 = f0·I and Landau's robustness
+    options."""
+
+    f0: float = 10.0
+    forgetting_rate: float | None = None
+    trace_min: float | None = None
+    trace_max: float | None = None
+    reset_threshold: float | None = None
+    reset_covariance: object = None
+    bounds: object = None
+    dead_zone: float = 0.0
+
+
+@dataclass(frozen=True)
+class SupervisorOptions:
+    """When an estimate may become the internal model (module docstring).
+
+    margin : relative prediction-error improvement needed, in [0, 1)
+    gain_range : accepted ratio (low, high) of the estimated to the nominal gain,
+        0 < low <= 1 <= high
+    pole_limit : largest accepted pole magnitude, in (0, 1]
+    """
+
+    margin: float = 0.0
+    gain_range: tuple[float, float] = (0.2, 5.0)
+    pole_limit: float = 0.999
+
+    def __post_init__(self):
+        _checks.in_range("margin", self.margin, 0.0, 1.0, high_open=True)
+        _checks.in_range("pole_limit", self.pole_limit, 0.0, 1.0, low_open=True)
+        lo, hi = _checks.limits("gain_range", self.gain_range)
+        if not 0.0 < lo <= 1.0 <= hi:
+            raise ValueError(f"gain_range must satisfy 0 < low <= 1 <= high; got "
+                             f"{self.gain_range}")
+        object.__setattr__(self, "gain_range", (lo, hi))
+
+
+def _prefilter_poles(prefilter, dt: float) -> tuple[tuple | None, float, float | None]:
+    """(corners, high-pass pole, low-pass pole or None) of the estimator's data filter."""
+    if prefilter is None:
+        return None, 0.0, None
+    corners = np.atleast_1d(np.asarray(prefilter, dtype=float))
+    if corners.shape not in ((1,), (2,)) or not np.all(np.isfinite(corners)) \
+            or np.any(corners <= 0) or (len(corners) == 2 and corners[1] <= corners[0]):
+        raise ValueError("prefilter must be a high-pass corner > 0 (rad/s) or a pair "
+                         f"(high-pass, low-pass) with 0 < high < low; got {prefilter!r}")
+    low_pass = math.exp(-corners[1] * dt) if len(corners) == 2 else None
+    return tuple(float(c) for c in corners), math.exp(-corners[0] * dt), low_pass
+
+
 class AIMC(IMC):
     """Adaptive IMC: online identification of the internal model, redesign every sample.
 
     Parameters
     ----------
-    nominal : FOPTD, SOPTD, DelayedTF or ARX
+    nominal : FOPTD, SOPTD, DelayedTF, control.TransferFunction or ARX
         The starting internal model (discretised at ``dt``).
     lam : float
         Filter time constant λ (the initial λ0 with the adaptive law).
@@ -158,103 +224,85 @@ class AIMC(IMC):
         Sample time (s).
     n : int, default 1
         Filter order.
-    na, nb, nk : int, optional
-        Structure of the identified model (default: the nominal's). A wider B window
-        (smaller nk, larger nb) lets the estimate move the dead time.
+    batch : int, optional
+        Number of members N (``None``: one controller on floats).
+    delay : float, default 0.0
+        Dead time (s) of a ``TransferFunction`` nominal.
+    forgetting : float, default 0.99
+        Forgetting factor of the estimator (its memory is about dt/(1 − forgetting)).
+    prefilter : float or (float, float), optional
+        Corner frequency (rad/s) of the high-pass filter on the estimator's data, or the
+        corners (high-pass, low-pass) of a band-pass: the high-pass followed by two first-order
+        low-pass sections, which keep measurement noise out of the regressor when the loop is
+        sampled fast against its dynamics (default: no filter).
     adaptive_lambda : bool or dict, default False
         Use the adaptive law of eq. 17 (a dict passes options to
         :class:`~aimc.AdaptiveFilterLaw`; the default ``lam_max`` is 5 λ0).
     mrac : bool or dict, default False
         Add the MRAC compensation; a dict passes ``gamma`` (default 1/(10 |K| (λ + delay))),
         ``terms`` (default ("uc", "1")) and ``bounds`` (default ±1/|K|) to :class:`~aimc.MRAC`.
-    f0 : float, default 10.0
-        Initial covariance F0 = f0·I of the estimator.
-    forgetting : float, default 0.99
-        Forgetting factor of the estimator (its memory is about dt/(1 − forgetting)).
-    margin : float, default 0.0
-        Relative prediction-error improvement the estimate needs before it replaces the model
-        in use (in [0, 1)).
-    gain_range : (float, float), default (0.2, 5.0)
-        Accepted ratio of the estimated to the nominal steady-state gain.
-    pole_limit : float, default 0.999
-        Largest accepted pole magnitude of the estimate.
     limits, rate_limit
         Output limits and rate limit, as for :class:`IMC`.
-    prefilter : float or (float, float), optional
-        Corner frequency (rad/s) of the high-pass filter on the estimator's data, or the
-        corners (high-pass, low-pass) of a band-pass: the high-pass followed by two first-order
-        low-pass sections, which keep measurement noise out of the regressor when the loop is
-        sampled fast against its dynamics (default: no filter).
-    estimator_options : dict, optional
-        Further options for :class:`~aimc.RecursiveLeastSquares` (``trace_min``, ``dead_zone``,
-        ``bounds`` …).
-    **design_options
-        ``zero_radius``, ``ringing_distance`` for the discrete design.
+    structure : ModelStructure, optional
+        na, nb, nk of the identified model (default: the nominal's).
+    estimator : EstimatorOptions, optional
+        f0 (default 10) and the estimator's robustness options.
+    supervisor : SupervisorOptions, optional
+        margin, gain_range and pole_limit of the acceptance rule.
+    zero_radius, ringing_distance : float
+        Which zeros of the model are inverted (:func:`aimc.design_imc_discrete`).
     """
 
-    def __init__(self, nominal, lam: float, dt: float, n: int = 1, *, na: int | None = None,
-                 nb: int | None = None, nk: int | None = None, adaptive_lambda=False,
-                 mrac=False, f0: float = 10.0, forgetting: float = 0.99,
-                 margin: float = 0.0, gain_range=(0.2, 5.0), pole_limit: float = 0.999,
-                 limits=None, rate_limit: float | None = None, prefilter: float | None = None,
-                 estimator_options: dict | None = None, **design_options):
-        super().__init__(nominal, lam, dt, n, limits=limits, rate_limit=rate_limit,
-                         **design_options)
+    def __init__(self, nominal, lam: float, dt: float, n: int = 1, *, batch: int | None = None,
+                 delay: float = 0.0, forgetting: float = 0.99, prefilter=None,
+                 adaptive_lambda=False, mrac=False, limits=None, rate_limit: float | None = None,
+                 structure: ModelStructure | None = None,
+                 estimator: EstimatorOptions | None = None,
+                 supervisor: SupervisorOptions | None = None,
+                 zero_radius: float = 1.0, ringing_distance: float = 0.5):
+        super().__init__(nominal, lam, dt, n, batch=batch, delay=delay, limits=limits,
+                         rate_limit=rate_limit, zero_radius=zero_radius,
+                         ringing_distance=ringing_distance)
         nominal_model = self.model
-        na = nominal_model.na if na is None else _checks.integer("na", na, minimum=0)
-        nk = nominal_model.nk if nk is None else _checks.integer("nk", nk, minimum=1)
-        nb = (nominal_model.nk + nominal_model.nb - nk if nb is None
-              else _checks.integer("nb", nb, minimum=1))
+        self.structure = _checked_structure(structure or ModelStructure(), nominal_model)
+        na, nb, nk = self.structure.na, self.structure.nb, self.structure.nk
         self._theta0 = _embed(nominal_model, na, nb, nk)
         self.model = ARX.from_theta(self._theta0, na, nb, nk, self.dt)
         self._lq = nb + self.n
         self._coefficients(self.model, self.design)
-        self.f0 = _checks.positive("f0", f0)
-        self._rls_options = dict(f0=self.f0, forgetting=forgetting, **(estimator_options or {}))
-        self.margin = _checks.in_range("margin", margin, 0.0, 1.0, high_open=True)
-        self.beta = float(forgetting)
-        lo, hi = (float(g) for g in gain_range)
-        if not 0.0 < lo <= 1.0 <= hi:
-            raise ValueError(f"gain_range must satisfy 0 < low <= 1 <= high; got {gain_range}")
-        self.gain_range = (lo, hi)
-        self.pole_limit = _checks.in_range("pole_limit", pole_limit, 0.0, 1.0, low_open=True)
+        self.estimator = estimator or EstimatorOptions()
+        self.supervisor = supervisor or SupervisorOptions()
+        self.forgetting = float(forgetting)
+        self.rls = RecursiveLeastSquares(na + nb, theta0=self._theta0, batch=self.size,
+                                         forgetting=forgetting, **asdict(self.estimator))
         self.gain0 = nominal_model.dcgain()
         self._zc = complex(np.exp(-1j * self.dt / self.lam))  # z⁻¹ at ω = 1/λ
         self._gainc = float(abs(nominal_model.frequency_response([1.0 / self.lam])[0]))
-        self.prefilter, self._rho, self._beta = None, 0.0, None
-        if prefilter is not None:
-            corners = np.atleast_1d(np.asarray(prefilter, dtype=float))
-            if corners.shape not in ((1,), (2,)) or not np.all(np.isfinite(corners)) \
-                    or np.any(corners <= 0) or (len(corners) == 2 and corners[1] <= corners[0]):
-                raise ValueError("prefilter must be a high-pass corner > 0 (rad/s) or a pair "
-                                 f"(high-pass, low-pass) with 0 < high < low; got {prefilter!r}")
-            self.prefilter = tuple(float(c) for c in corners)
-            self._rho = math.exp(-self.prefilter[0] * self.dt)
-            if len(corners) == 2:
-                self._beta = math.exp(-self.prefilter[1] * self.dt)
-        self.zero_radius = float(design_options.get("zero_radius", 1.0))
-        self.ringing_distance = float(design_options.get("ringing_distance", 0.5))
-        if adaptive_lambda:
-            opts = {"lam_max": 5 * self.lam}
-            opts.update(adaptive_lambda if isinstance(adaptive_lambda, dict) else {})
-            self.law: AdaptiveFilterLaw | None = AdaptiveFilterLaw(self.lam, **opts)
-        else:
-            self.law = None
-        if mrac:
-            # Adaptation ten times slower than the closed loop (λ plus the dead time), scaled
-            # by the nominal gain; bounds of ±1/|K| on the gain and ±1/|K| on the offset
-            # (unit-sized signals).
-            k0 = abs(self.gain0)
-            tau = 10.0 * (self.lam + self.model.nk * self.dt)
-            opts = {"gamma": 1.0 / (k0 * tau), "terms": ("uc", "1"),
-                    "bounds": (-np.ones(3) / k0, np.ones(3) / k0)}
-            opts.update(mrac if isinstance(mrac, dict) else {})
-            d = self.design
-            ref_num = np.convolve(d.g_plus_num, [(1.0 - d.alpha) ** d.filter_order])
-            self.mrac: MRAC | None = MRAC((ref_num, d.filter_den()), self.dt,
-                                          sign=math.copysign(1.0, self.gain0), **opts)
-        else:
-            self.mrac = None
+        self.prefilter, self._hp_pole, self._lp_pole = _prefilter_poles(prefilter, self.dt)
+        self.law = self._filter_law(adaptive_lambda)
+        self.mrac = self._compensation(mrac)
+        self.reset()
+
+    def _filter_law(self, adaptive_lambda) -> AdaptiveFilterLaw | None:
+        if not adaptive_lambda:
+            return None
+        opts = {"lam_max": 5 * self.lam}
+        opts.update(adaptive_lambda if isinstance(adaptive_lambda, dict) else {})
+        return AdaptiveFilterLaw(self.lam, self.dt, batch=self.size, **opts)
+
+    def _compensation(self, mrac) -> MRAC | None:
+        if not mrac:
+            return None
+        # Adaptation ten times slower than the closed loop (λ plus the dead time), scaled by the
+        # nominal gain; bounds of ±1/|K| on the gain and ±1/|K| on the offset (unit-sized
+        # signals).
+        k0 = abs(self.gain0)
+        tau = 10.0 * (self.lam + self.model.nk * self.dt)
+        opts = {"gamma": 1.0 / (k0 * tau), "terms": ("uc", "1"),
+                "bounds": (-np.ones(3) / k0, np.ones(3) / k0)}
+        opts.update(mrac if isinstance(mrac, dict) else {})
+        return MRAC(self.design.reference_model(), self.dt, sign=math.copysign(1.0, self.gain0),
+                    batch=self.size, **opts)
 
     def _allocate(self, N: int) -> None:
         m = self.model
@@ -264,8 +312,7 @@ class AIMC(IMC):
         self._q_num = np.tile(self._q_num[0], (N, 1))
         self._q_den = np.tile(self._q_den[0], (N, 1))
         super()._allocate(N)
-        self.rls = RecursiveLeastSquares(m.na + m.nb, theta0=self._theta0, batch=N,
-                                         **self._rls_options)
+        self.rls.reset()
         self._J = np.zeros((N, 2))
         self._y_hist = np.zeros((N, m.na))
         self._phi = np.zeros((N, m.na + m.nb))
@@ -289,28 +336,28 @@ class AIMC(IMC):
             self.law.reset()
         if self.mrac is not None:
             self.mrac.reset()
-            self.mrac.ensure(N)
         self.log = {"ym": self._ym, "dhat": self._dh, "lam": self._lam,
-                    "theta": self.rls._theta, "status": self._status}
+                    "theta": self.rls.theta_view, "status": self._status}
 
     def _filter_data(self, u, y):
         """The same filter L on u and y: a first-order high-pass (1 − q⁻¹)/(1 − ρ q⁻¹), then,
         with a low-pass corner, two first-order low-pass sections (1 − β)/(1 − β q⁻¹)."""
-        hp = self._hp
-        hp[:, 0] = self._rho * hp[:, 0] + (u - self._last[:, 0])
-        hp[:, 1] = self._rho * hp[:, 1] + (y - self._last[:, 1])
+        hp, rho = self._hp, self._hp_pole
+        hp[:, 0] = rho * hp[:, 0] + (u - self._last[:, 0])
+        hp[:, 1] = rho * hp[:, 1] + (y - self._last[:, 1])
         self._last[:, 0], self._last[:, 1] = u, y
-        if self._beta is None:
+        if self._lp_pole is None:
             return hp[:, 0].copy(), hp[:, 1].copy()
-        lp, b = self._lp, self._beta
+        lp, b = self._lp, self._lp_pole
         lp[:, :, 0] = b * lp[:, :, 0] + (1.0 - b) * hp
         lp[:, :, 1] = b * lp[:, :, 1] + (1.0 - b) * lp[:, :, 0]
         return lp[:, 0, 1].copy(), lp[:, 1, 1].copy()
 
-    def _advance(self, r, y):
+    def _estimate(self, y) -> np.ndarray:
+        """Step 1: φ(k−1) from the measured outputs and applied inputs (filtered if asked),
+        then the RLS update with y(k); returns the estimator's y(k)."""
         m = self.model
         na, nk, nb = m.na, m.nk, m.nb
-        # 1. estimator: φ(k−1) from measured outputs and applied inputs, then y(k)
         if self.prefilter is None:
             u_data, y_data = self._u_hist, y
         else:
@@ -325,30 +372,35 @@ class AIMC(IMC):
         if na:
             self._y_hist[:, 1:] = self._y_hist[:, :-1]
             self._y_hist[:, 0] = y_data
+        return y_data
+
+    def advance(self, r, y):
+        """One sample, unchecked (see :class:`~aimc.controllers._base.BatchController`)."""
+        y_data = self._estimate(y)
         # 2. supervisor, 3. redesign
-        self._supervise(self.rls._theta, self.rls._err, self._phi, y_data, self._J, self.beta,
-                        self.margin, na, self.pole_limit, self.gain0, self.gain_range[0],
-                        self.gain_range[1], self._zc.real, self._zc.imag, self._gainc, self._a,
-                        self._b, self._status, self._counts)
-        self._design(self._a, self._b, nk, self._alpha, self.n, self.zero_radius,
+        sup = self.supervisor
+        self._supervise(self.rls.theta_view, self.rls.prediction_error_view, self._phi, y_data,
+                        self._J, self.forgetting, sup.margin, self.model.na, sup.pole_limit,
+                        self.gain0, sup.gain_range[0], sup.gain_range[1], self._zc.real,
+                        self._zc.imag, self._gainc, self._a, self._b, self._status,
+                        self._counts)
+        self._design(self._a, self._b, self.model.nk, self._alpha, self.n, self.zero_radius,
                      self.ringing_distance, self._q_num, self._q_den, self._g_plus, self._zr,
                      self._zi, self._inv, self._work)
         # 4. IMC
         self._imc_step(r, y)
         # 5. adaptive λ (used by the next design)
         if self.law is not None:
-            self._lam[:] = self.law.advance(r, y, self._ym, self.dt)
+            self._lam[:] = self.law.advance(r, y, self._ym)
             np.exp(-self.dt / self._lam, out=self._alpha)
         # 6. MRAC compensation
         if self.mrac is not None:
-            np.clip(self._u + self.mrac._advance(r, y), self.lo, self.hi, out=self._u)
+            np.clip(self._u + self.mrac.advance(r, y), *self.limits, out=self._u)
             self._u_hist[:, 0] = self._u
         return self._u
 
     def summary(self) -> dict:
         """How often the supervisor accepted the estimate, and why it did not."""
-        if self._N is None:
-            return {}
         total = int(self._counts.sum())
         return {"supervisor": {name: int(c) for name, c in zip(STATUS, self._counts,
                                                                  strict=True)},
@@ -356,6 +408,18 @@ class AIMC(IMC):
 
     def current_model(self, member: int = 0) -> ARX:
         """The internal model now in use (for batch member ``member``)."""
-        if self._N is None:
-            return self.model
+        member = _checks.integer("member", member, minimum=0)
+        if member >= self.size:
+            raise ValueError(f"member must be < {self.size} (the batch); got {member}")
         return ARX(self._a[member], self._b[member], self.model.nk, self.dt)
+
+
+def _checked_structure(s: ModelStructure, nominal: ARX) -> ModelStructure:
+    """The structure with every ``None`` filled from the nominal model, checked."""
+    if not isinstance(s, ModelStructure):
+        raise TypeError(f"structure must be a ModelStructure; got {type(s).__name__}")
+    na = nominal.na if s.na is None else _checks.integer("structure.na", s.na, minimum=0)
+    nk = nominal.nk if s.nk is None else _checks.integer("structure.nk", s.nk, minimum=1)
+    nb = (nominal.nk + nominal.nb - nk if s.nb is None
+          else _checks.integer("structure.nb", s.nb, minimum=1))
+    return ModelStructure(na, nb, nk)

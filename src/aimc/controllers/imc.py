@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 
+import control
 import numpy as np
 from numba import prange
 from scipy import signal
@@ -24,7 +25,7 @@ from .. import _checks
 from .._jit import kernel
 from ..design.discrete import DiscreteIMCDesign, design_imc_discrete
 from ..models.arx import ARX
-from ..models.process import DelayedTF
+from ..models.process import DelayedTF, as_model
 from ._base import BatchController
 
 
@@ -79,27 +80,22 @@ def imc_kernel(a, b, nk, q_num, q_den, ym_hist, u_hist, v_hist, uq_hist, r, y, l
         dh_out[m] = dh
 
 
-def nominal_arx(nominal, dt: float) -> ARX:
+def nominal_arx(nominal, dt: float, delay: float = 0.0) -> ARX:
     """The internal model at sample time ``dt``: an ARX as given, or a continuous model
-    discretised by ZOH with the exact fractional delay."""
+    (``FOPTD``, ``SOPTD``, ``DelayedTF``, or a python-control ``TransferFunction`` with
+    ``delay``) discretised by ZOH with the exact fractional delay."""
     if isinstance(nominal, ARX):
+        if delay:
+            raise ValueError(f"delay={delay!r} was given with an ARX model, whose delay is nk")
         if not math.isclose(nominal.dt, dt, rel_tol=1e-9):
             raise ValueError(f"the nominal ARX model's dt={nominal.dt} differs from dt={dt}")
         return nominal
-    if isinstance(nominal, DelayedTF):
-        return nominal.discretize(dt)
+    if isinstance(nominal, DelayedTF | control.TransferFunction):
+        return as_model(nominal, delay).discretize(dt)
     raise TypeError(
-        f"nominal must be an FOPTD/SOPTD/DelayedTF or an ARX model; got {type(nominal).__name__}"
+        "nominal must be an FOPTD/SOPTD/DelayedTF, a python-control TransferFunction (with "
+        f"delay=) or an ARX model; got {type(nominal).__name__}"
     )
-
-
-def _limits(limits):
-    if limits is None:
-        return -math.inf, math.inf
-    lo, hi = (float(v) for v in limits)
-    if not lo < hi:
-        raise ValueError(f"limits must be (low, high) with low < high; got {limits}")
-    return lo, hi
 
 
 class IMC(BatchController):
@@ -107,7 +103,7 @@ class IMC(BatchController):
 
     Parameters
     ----------
-    nominal : FOPTD, SOPTD, DelayedTF or ARX
+    nominal : FOPTD, SOPTD, DelayedTF, control.TransferFunction or ARX
         The internal model (a continuous model is discretised at ``dt``).
     lam : float
         Filter time constant λ (s).
@@ -115,27 +111,42 @@ class IMC(BatchController):
         Sample time (s).
     n : int, default 1
         Filter order.
+    batch : int, optional
+        Number of members N (``None``: one controller on floats).
+    delay : float, default 0.0
+        Dead time (s) of a ``TransferFunction`` nominal (the process models carry their own).
     limits : (low, high), optional
         Output limits the controller applies itself (and drives its model with).
     rate_limit : float, optional
         Output rate limit (units/s).
-    **design_options
-        ``zero_radius``, ``ringing_distance`` for :func:`aimc.design_imc_discrete`.
+    zero_radius, ringing_distance : float
+        Which zeros of the model are inverted (:func:`aimc.design_imc_discrete`).
+
+    Examples
+    --------
+    >>> import control
+    >>> imc = IMC(control.tf([2.0], [10.0, 1.0]), lam=2.0, dt=0.1, delay=0.5)
+    >>> imc.model.nk  # 0.5 s of dead time at 0.1 s, plus the sample of the ZOH
+    6
     """
 
-    def __init__(self, nominal, lam: float, dt: float, n: int = 1, limits=None,
-                 rate_limit: float | None = None, **design_options):
-        super().__init__(dt)
-        self.model = nominal_arx(nominal, self.dt)
+    def __init__(self, nominal, lam: float, dt: float, n: int = 1, *, batch: int | None = None,
+                 delay: float = 0.0, limits=None, rate_limit: float | None = None,
+                 zero_radius: float = 1.0, ringing_distance: float = 0.5):
+        super().__init__(dt, batch)
+        self.model = nominal_arx(nominal, self.dt, delay)
         self.n = _checks.integer("n", n, minimum=1)
-        self._design_options = design_options
-        self.design = design_imc_discrete(self.model, lam, n, **design_options)
+        self.zero_radius, self.ringing_distance = zero_radius, ringing_distance
+        self.design = design_imc_discrete(self.model, lam, n, zero_radius=zero_radius,
+                                          ringing_distance=ringing_distance)
         self.lam = self.design.lam
-        self.lo, self.hi = _limits(limits)
+        self.limits = _checks.limits("limits", limits)
         self.rate_dt = (math.inf if rate_limit is None
                         else _checks.positive("rate_limit", rate_limit) * self.dt)
         self._lq = self.model.nb + n  # Q's length: B may contribute up to nb − 1 zeros + f
         self._coefficients(self.model, self.design)
+        if type(self) is IMC:
+            self.reset()
 
     def _coefficients(self, model: ARX, design: DiscreteIMCDesign) -> None:
         L = max(self._lq, model.na + 1)
@@ -160,21 +171,21 @@ class IMC(BatchController):
         self.log = {"ym": self._ym, "dhat": self._dh}
 
     def _imc_step(self, r, y):
+        lo, hi = self.limits
         self._kernel(self._a, self._b, self.model.nk, self._q_num, self._q_den, self._ym_hist,
-                   self._u_hist, self._v_hist, self._uq_hist, r, y, self.lo, self.hi,
-                   self.rate_dt, self._u, self._ym, self._dh)
+                     self._u_hist, self._v_hist, self._uq_hist, r, y, lo, hi, self.rate_dt,
+                     self._u, self._ym, self._dh)
 
-    def _advance(self, r, y):
+    def advance(self, r, y):
+        """One sample, unchecked (see :class:`~aimc.controllers._base.BatchController`)."""
         self._imc_step(r, y)
         return self._u
 
     def applied(self, u) -> None:
         """Drive the internal model with the input actually applied."""
-        if self._N is not None:
-            self._u_hist[:, 0] = np.asarray(u, dtype=float).reshape(self._N)
+        self._u_hist[:, 0] = self._applied_array(u)
 
     def closed_loop_reference(self, r: np.ndarray) -> np.ndarray:
         """The designed response ``G+ f r`` to a reference sequence r (samples along axis 0)."""
-        d = self.design
-        num = np.convolve(d.g_plus_num, [(1.0 - d.alpha) ** d.filter_order])
-        return signal.lfilter(num, d.filter_den(), np.asarray(r, dtype=float), axis=0)
+        num, den = self.design.reference_model()
+        return signal.lfilter(num, den, np.asarray(r, dtype=float), axis=0)

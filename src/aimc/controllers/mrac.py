@@ -86,6 +86,8 @@ class MRAC(BatchController):
         given as two arrays of coefficients in q⁻¹ (numerator, denominator).
     dt : float
         Sample time (s).
+    batch : int, optional
+        Number of members N (``None``: one controller on floats).
     gamma : float, default 1.0
         Adaptation gain γ (> 0).
     sign : {1, -1}, default 1
@@ -105,8 +107,8 @@ class MRAC(BatchController):
     """
 
     def __init__(self, reference_model, dt: float, gamma: float = 1.0, sign: float = 1.0,
-                 terms=("uc", "y"), bounds=None, theta0=None):
-        super().__init__(dt)
+                 terms=("uc", "y"), bounds=None, theta0=None, *, batch: int | None = None):
+        super().__init__(dt, batch)
         rm = tuple(reference_model)
         if len(rm) != 2:
             raise ValueError("reference_model must be (am, bm) or (num, den)")
@@ -140,6 +142,7 @@ class MRAC(BatchController):
         self._theta0 = np.zeros(p) if theta0 is None else _checks.finite_array("theta0", theta0)
         if self._theta0.shape != (p,):
             raise ValueError(f"theta0 must have shape ({p},); got {self._theta0.shape}")
+        self.reset()
 
     def _allocate(self, N: int) -> None:
         self.theta = np.tile(self._theta0, (N, 1))
@@ -149,7 +152,8 @@ class MRAC(BatchController):
         self._kernel = mrac_kernel.pick(N)
         self.log = {"theta": self.theta, "ym": self._ym, "e": self._e}
 
-    def _advance(self, uc: np.ndarray, y: np.ndarray) -> np.ndarray:
+    def advance(self, uc: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """One sample, unchecked (see :class:`~aimc.controllers._base.BatchController`)."""
         self._kernel(self.theta, self.num, self.den, self._uc_hist, self._ym_hist, uc, y,
                     self.gamma * self.dt * self.sign, self._lower, self._upper, self._use,
                     self._u, self._ym, self._e)

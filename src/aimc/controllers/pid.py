@@ -72,6 +72,8 @@ class PID(BatchController):
         kp, ti, td, the derivative filter tau_f and the series lag.
     dt : float
         Sample time (s).
+    batch : int, optional
+        Number of members N (``None``: one controller on floats).
     limits : (low, high), optional
         Output limits.
     anti_windup : {"back-calculation", "clamping"}, default "back-calculation"
@@ -91,25 +93,20 @@ class PID(BatchController):
     2.04
     """
 
-    def __init__(self, gains: PIDGains, dt: float, limits=None,
+    def __init__(self, gains: PIDGains, dt: float, *, batch: int | None = None, limits=None,
                  anti_windup: str = "back-calculation", tt: float | None = None,
                  b: float = 1.0, c: float = 0.0):
-        super().__init__(dt)
+        super().__init__(dt, batch)
         if not isinstance(gains, PIDGains):
             raise TypeError(f"gains must be PIDGains; got {type(gains).__name__}")
         self.anti_windup = _checks.choice("anti_windup", anti_windup,
                                           ("back-calculation", "clamping"))
-        if limits is None:
-            self.limits = (-math.inf, math.inf)
-        else:
-            lo, hi = (float(v) for v in limits)
-            if not lo < hi:
-                raise ValueError(f"limits must be (low, high) with low < high; got {limits}")
-            self.limits = (lo, hi)
+        self.limits = _checks.limits("limits", limits)
         self._tt = None if tt is None else _checks.positive("tt", tt)
         self.b = _checks.real("b", b)
         self.c = _checks.real("c", c)
         self._set(gains)
+        self.reset()
 
     def _set(self, g: PIDGains) -> None:
         self.gains = g
@@ -129,30 +126,28 @@ class PID(BatchController):
         self._u = np.empty(N)
         self._kernel = _pid_kernel.pick(N)
 
-    def _advance(self, r, y):
+    def advance(self, r, y):
+        """One sample, unchecked (see :class:`~aimc.controllers._base.BatchController`)."""
         self._kernel(self._S, self._prm, r, y, self._u)
         return self._u
 
     def prime(self, r, y) -> None:
         """Start without a bump from the current signals: the previous set point and
         measurement become ``r`` and ``y``, so the first derivative term is zero."""
-        r, y, _ = self._inputs(r, y)
-        self.ensure(y.size)
+        r, y = self._inputs(r, y)
         self._S[:, _YP] = y
         self._S[:, _RP] = r
 
     def applied(self, u) -> None:
         """Track the input actually applied (back-calculation uses it)."""
-        if self._N is not None:
-            self._S[:, _UA] = np.asarray(u, dtype=float).reshape(self._N)
+        self._S[:, _UA] = self._applied_array(u)
 
     def set_gains(self, gains: PIDGains) -> None:
         """Change the gains without a bump in u: the integral absorbs the change in P."""
         if not isinstance(gains, PIDGains):
             raise TypeError(f"gains must be PIDGains; got {type(gains).__name__}")
-        if self._N is not None:
-            S = self._S
-            old = self.gains.kp * (self.b * S[:, _RP] - S[:, _YP])
-            new = gains.kp * (self.b * S[:, _RP] - S[:, _YP])
-            S[:, _I] += old - new
+        S = self._S
+        old = self.gains.kp * (self.b * S[:, _RP] - S[:, _YP])
+        new = gains.kp * (self.b * S[:, _RP] - S[:, _YP])
+        S[:, _I] += old - new
         self._set(gains)

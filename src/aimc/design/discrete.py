@@ -77,14 +77,21 @@ class DiscreteIMCDesign:
         """Denominator of f in q⁻¹: ``(1 − α q⁻¹)^n`` (numerator ``(1 − α)^n``)."""
         return _filter_den(self.alpha, self.filter_order)
 
+    def reference_model(self) -> tuple[np.ndarray, np.ndarray]:
+        """The designed closed loop ``T = G+ f`` as (numerator, denominator) in q⁻¹: the
+        response the IMC gives on a perfect model (paper eq. 7), used as the reference model
+        of the MRAC compensation and for the designed response to a reference."""
+        return (np.convolve(self.g_plus_num, [(1.0 - self.alpha) ** self.filter_order]),
+                self.filter_den())
+
     def _zinv(self, omega):
         return np.exp(-1j * _checks.finite_array("omega", omega) * self.model.dt)
 
     def complementary_sensitivity(self, omega) -> np.ndarray:
         """Nominal ``T = G+ f`` at z = exp(jω Ts)."""
         zi = self._zinv(omega)
-        f = (1.0 - self.alpha) ** self.filter_order / _polyval_q(self.filter_den(), zi)
-        return _polyval_q(self.g_plus_num, zi) * f
+        num, den = self.reference_model()
+        return _polyval_q(num, zi) / _polyval_q(den, zi)
 
     def sensitivity(self, omega) -> np.ndarray:
         """Nominal ``S = 1 − G+ f``."""

@@ -29,7 +29,7 @@ from pathlib import Path
 import control
 import numpy as np
 
-from ..controllers import AIMC, IMC, PID
+from ..controllers import AIMC, IMC, PID, ModelStructure
 from ..design.pid_rules import imc_pid, simc_pi, ziegler_nichols
 from ..models.process import FOPTD, DelayedTF
 from ..models.reduction import half_rule
@@ -112,7 +112,8 @@ def make_controller(name: str, nominal: FOPTD, structure: dict | None = None):
     if name == "imc":
         return IMC(nominal, lam, DT)
     if name in ("aimc", "aimc-mrac"):
-        return AIMC(nominal, lam, DT, mrac=name == "aimc-mrac", **(structure or {}))
+        return AIMC(nominal, lam, DT, mrac=name == "aimc-mrac",
+                    structure=ModelStructure(**(structure or {})))
     raise ValueError(f"controller must be one of {CONTROLLERS}; got {name!r}")
 
 

@@ -161,20 +161,14 @@ class DelayedTF:
         """
         dt = _checks.positive("dt", dt)
         _checks.choice("fractional", fractional, ("exact", "round", "error"))
-        samples = self._delay / dt
-        whole = round(samples)
-        if abs(samples - whole) <= SAMPLE_TOLERANCE * max(1.0, samples):
-            ell, frac = int(whole), 0.0
-        elif fractional == "round":
-            ell, frac = int(whole), 0.0
-        elif fractional == "error":
+        ell, frac = split_delay(self._delay, dt)
+        if frac > 0.0 and fractional == "round":
+            ell, frac = round(self._delay / dt), 0.0
+        elif frac > 0.0 and fractional == "error":
             raise ValueError(
-                f"delay {self._delay} s is {samples:.6g} samples of dt={dt} s, not a whole number; "
-                "pass fractional='exact' or 'round'"
+                f"delay {self._delay} s is {self._delay / dt:.6g} samples of dt={dt} s, not a "
+                "whole number; pass fractional='exact' or 'round'"
             )
-        else:
-            ell = math.floor(samples)
-            frac = self._delay - ell * dt
         a_q, h = _sampled_impulse(self.num, self.den, dt, frac)
         # B(q⁻¹) = A(q⁻¹)·H(q⁻¹), truncated: exact because H is rational with denominator A.
         b_q = np.convolve(a_q, h)[: h.size]
@@ -182,6 +176,41 @@ class DelayedTF:
 
     def __repr__(self) -> str:
         return f"DelayedTF(num={self.num.tolist()}, den={self.den.tolist()}, delay={self.delay:g})"
+
+
+def split_delay(delay: float, dt: float) -> tuple[int, float]:
+    """θ = ℓ·dt + τ' with ℓ whole and 0 <= τ' < dt (a delay within :data:`SAMPLE_TOLERANCE`
+    samples of a whole number counts as whole)."""
+    samples = delay / dt
+    whole = round(samples)
+    if abs(samples - whole) <= SAMPLE_TOLERANCE * max(1.0, samples):
+        return int(whole), 0.0
+    ell = math.floor(samples)
+    return ell, delay - ell * dt
+
+
+def zoh_matrices(A, B, dt: float, frac: float):
+    """Zero-order hold with a fractional input delay τ' = ``frac`` (the modified z-transform,
+    Åström & Wittenmark, *Computer-Controlled Systems*, §2.3): ``x(k+1) = Φ x(k) + Γ0 u(k) +
+    Γ1 u(k−1)`` with Φ = e^{A dt}, Γ0 = ∫0^{dt−τ'} e^{As} ds B, Γ1 = e^{A(dt−τ')} ∫0^{τ'} e^{As}
+    ds B. ``A`` (n, n), ``B`` (n,); returns Φ (n, n), Γ0 (n,), Γ1 (n,)."""
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float).reshape(-1)
+    n = A.shape[0]
+
+    def expm_aug(t):
+        m = np.zeros((n + 1, n + 1))
+        m[:n, :n] = A * t
+        m[:n, n] = B * t
+        e = linalg.expm(m)
+        return e[:n, :n], e[:n, n]
+
+    phi, gamma = expm_aug(dt)
+    if frac == 0.0:
+        return phi, gamma, np.zeros(n)
+    phi_rest, gamma0 = expm_aug(dt - frac)
+    _, gamma_frac = expm_aug(frac)
+    return phi, gamma0, phi_rest @ gamma_frac
 
 
 def _sampled_impulse(num, den, dt, frac):
@@ -201,33 +230,23 @@ def _sampled_impulse(num, den, dt, frac):
         return a_q, h
     A, B, C, D = signal.tf2ss(num, den)
     D = float(D.squeeze())
-
-    def phi_gamma(t):
-        m = np.zeros((n + 1, n + 1))
-        m[:n, :n] = A * t
-        m[:n, n:] = B * t
-        e = linalg.expm(m)
-        return e[:n, :n], e[:n, n:]
-
-    phi, gamma = phi_gamma(dt)
+    C = C[0]
+    phi, gamma0, gamma1 = zoh_matrices(A, B[:, 0], dt, frac)
     if frac == 0.0:
         h[0] = D
-        x = gamma
+        x = gamma0
         for k in range(1, length):
-            h[k] = (C @ x).item()
+            h[k] = C @ x
             x = phi @ x
         return a_q, h
-    phi_rest, gamma0 = phi_gamma(dt - frac)
-    _, gamma_frac = phi_gamma(frac)
-    gamma1 = phi_rest @ gamma_frac
     # Unit pulse at k = 0: x(1) = Γ0, x(2) = Φ Γ0 + Γ1, then the free response;
     # y(k) = C x(k) + D u(k-1).
     h[0] = 0.0
     x = gamma0
-    h[1] = (C @ x).item() + D
+    h[1] = C @ x + D
     x = phi @ x + gamma1
     for k in range(2, length):
-        h[k] = (C @ x).item()
+        h[k] = C @ x
         x = phi @ x
     return a_q, h
 

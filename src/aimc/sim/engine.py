@@ -9,9 +9,11 @@ At every sample k (t = k·dt) the engine
    what was applied (``controller.applied(u)``, if it has that method);
 5. advances the plant over [t, t + dt] with ``u + d_in(k)`` held (zero-order hold).
 
-A single run is a batch of one. Reference, disturbances and noise are generated before the loop,
-so the loop itself does only the per-sample work. A non-finite output or control signal stops
-the run with a :class:`SimulationError` naming the sample, the time and the batch members.
+A single run is a batch of one. The plant and the controller are built for the run's batch
+(``batch=`` at construction; ``simulate`` checks that they agree). Reference, disturbances and
+noise are generated before the loop, so the loop itself does only the per-sample work. A
+non-finite output or control signal stops the run with a :class:`SimulationError` naming the
+sample, the time and the batch members.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import numpy as np
 
 from .. import _checks
 from .metrics import step_metrics
-from .plants import as_plant
+from .plants import Plant, as_plant
 
 
 class SimulationError(ValueError):
@@ -56,15 +58,9 @@ class Actuator:
     """Position limits ``limits = (low, high)`` and a rate limit (units per second)."""
 
     def __init__(self, limits=None, rate_limit: float | None = None):
-        if limits is None:
-            self.low, self.high = -math.inf, math.inf
-        else:
-            self.low, self.high = (float(v) for v in limits)
-            if not self.low < self.high:
-                raise ValueError(f"limits must be (low, high) with low < high; got {limits}")
+        self.limits = _checks.limits("limits", limits)
         self.rate = math.inf if rate_limit is None else _checks.positive("rate_limit", rate_limit)
-        self.active = math.isfinite(self.low) or math.isfinite(self.high) or math.isfinite(
-            self.rate)
+        self.active = any(math.isfinite(v) for v in (*self.limits, self.rate))
 
     def apply(self, u: np.ndarray, u_prev: np.ndarray, dt: float) -> np.ndarray:
         """The actuator output for the command ``u`` after ``u_prev``."""
@@ -73,7 +69,7 @@ class Actuator:
         if math.isfinite(self.rate):
             step = self.rate * dt
             u = np.clip(u, u_prev - step, u_prev + step)
-        return np.clip(u, self.low, self.high)
+        return np.clip(u, *self.limits)
 
 
 def _series(name: str, spec, t: np.ndarray, N: int) -> np.ndarray:
@@ -82,10 +78,7 @@ def _series(name: str, spec, t: np.ndarray, N: int) -> np.ndarray:
     if spec is None:
         return np.zeros((n, N))
     if callable(spec):
-        try:
-            v = np.asarray(spec(t), dtype=float)
-        except Exception:
-            v = None
+        v = _vectorised(spec, t)
         if v is None or v.shape not in ((n,), (n, N)):
             v = np.array([np.broadcast_to(np.asarray(spec(float(tk)), dtype=float), (N,))
                           for tk in t])
@@ -103,6 +96,16 @@ def _series(name: str, spec, t: np.ndarray, N: int) -> np.ndarray:
     return v
 
 
+def _vectorised(spec, t: np.ndarray) -> np.ndarray | None:
+    """``spec(t)`` on the whole grid, or None if ``spec`` only takes one time at a time (such a
+    function raises TypeError or ValueError on an array: ``math.sin(t)``, ``1 if t > 5 else
+    0``); any other error is the user's and propagates."""
+    try:
+        return np.asarray(spec(t), dtype=float)
+    except (TypeError, ValueError):
+        return None
+
+
 @dataclass
 class SimulationResult:
     """Time series of a run (axis 0 is time; a batch adds axis 1) and its metrics.
@@ -112,8 +115,13 @@ class SimulationResult:
     t : (n,) sample times
     r, y, y_meas, u : reference, process output (with output disturbance), measured output and
         applied input
-    signals : dict of the controller's own signals (``ym``, ``lam``, ``theta``, ``status`` …)
+    ym, dhat : internal-model output and the feedback signal d̂ = y − ym (IMC and AIMC)
+    lam, theta, status : the filter time constant λ, the estimate θ̂ and the supervisor's
+        status code (AIMC; :data:`aimc.controllers.aimc.STATUS`); θ̂ of an :class:`~aimc.MRAC`
+    signals : dict of every signal the controller logged (a controller of your own included)
     metrics : dict of the metrics in :mod:`aimc.sim.metrics` (floats, or (N,) arrays for a batch)
+
+    A signal the controller does not log is ``None``.
     """
 
     t: np.ndarray
@@ -123,12 +131,16 @@ class SimulationResult:
     u: np.ndarray
     signals: dict = field(default_factory=dict)
     metrics: dict = field(default_factory=dict)
+    ym: np.ndarray | None = None
+    dhat: np.ndarray | None = None
+    lam: np.ndarray | None = None
+    theta: np.ndarray | None = None
+    status: np.ndarray | None = None
 
-    def __getattr__(self, name):
-        signals = self.__dict__.get("signals", {})
-        if name in signals:
-            return signals[name]
-        raise AttributeError(f"no signal {name!r}; the run recorded {sorted(signals)}")
+    def __post_init__(self):
+        for name in ("ym", "dhat", "lam", "theta", "status"):
+            if getattr(self, name) is None and name in self.signals:
+                setattr(self, name, self.signals[name])
 
 
 def simulate(
@@ -151,8 +163,10 @@ def simulate(
     ----------
     plant : FOPTD, SOPTD, DelayedTF, ARX, python-control system or plant object
         See :func:`aimc.sim.plants.as_plant`. Time-varying FOPTD/SOPTD parameters act as drift.
+        A plant object must be built for the run's batch.
     controller : object with ``reset()`` and ``step(r, y)``
-        ``PID``, ``IMC``, ``AIMC``, ``MRAC`` or your own; its ``dt`` (if any) must equal ``dt``.
+        ``PID``, ``IMC``, ``AIMC``, ``MRAC`` (built with the run's ``batch``) or your own; its
+        ``dt`` (if any) must equal ``dt``.
     t_final, dt : float
         Length of the run and sample time (s, > 0).
     reference : number, callable of t, or array over the samples
@@ -163,7 +177,8 @@ def simulate(
         Member i draws its noise from ``numpy.random.default_rng(seed + i)`` (or ``seed[i]``),
         so member i of a batch equals a single run with that seed.
     batch : int, optional
-        Number of members N (default: ``len(seed)`` for a sequence, else a single run).
+        Number of members N (default: ``len(seed)`` for a sequence, else the controller's
+        ``batch``, else a single run).
     limits, rate_limit
         Actuator position limits (low, high) and rate limit (units/s).
 
@@ -176,53 +191,121 @@ def simulate(
     c_dt = getattr(controller, "dt", None)
     if c_dt is not None and not math.isclose(c_dt, dt, rel_tol=1e-9):
         raise ValueError(f"the controller's dt={c_dt} differs from the simulation's dt={dt}")
+    batch, seeds = _run_batch(batch, seed, controller)
+    N = 1 if batch is None else batch
+    t = np.arange(round(t_final / dt) + 1) * dt
+    disturbance = _disturbance(disturbance)
+    r = _series("reference", reference, t, N)
+    d_in = _series("disturbance.input", disturbance.input, t, N)
+    d_out = _series("disturbance.output", disturbance.output, t, N)
+    v = _noise(noise, seeds, t.size, N)
+    plant = _engine_plant(as_plant(plant, dt, batch), dt, batch)
+    controller.reset()
+    Y, U, signals = _loop(plant, controller, batch, dt, t, r, d_in, d_out, v,
+                          Actuator(limits, rate_limit))
+    metrics = step_metrics(t, r, Y, U)
+    y_meas = Y + v
+    if batch is None:
+        r, Y, y_meas, U = r[:, 0], Y[:, 0], y_meas[:, 0], U[:, 0]
+        signals = {k: (s[:, 0] if s.ndim >= 2 and s.shape[1] == 1 else s)
+                   for k, s in signals.items()}
+        metrics = {k: (bool(m[0]) if m.dtype == bool else float(m[0])) for k, m in metrics.items()}
+    metrics.update(getattr(controller, "summary", dict)())
+    return SimulationResult(t=t, r=r, y=Y, y_meas=y_meas, u=U, signals=signals, metrics=metrics)
+
+
+def _run_batch(batch, seed, controller) -> tuple[int | None, list]:
+    """The run's batch (``None`` for a single run) and the noise seed of every member."""
     seeds = None
     if seed is not None and not isinstance(seed, int | np.integer):
         seeds = [int(s) for s in seed]
         if batch is not None and batch != len(seeds):
             raise ValueError(f"batch={batch} but {len(seeds)} seeds were given")
         batch = len(seeds)
-    single = batch is None
-    N = 1 if single else _checks.integer("batch", batch, minimum=1)
+    own = getattr(controller, "batch", batch)
+    batch = own if batch is None else _checks.integer("batch", batch, minimum=1)
+    if own != batch and hasattr(controller, "batch"):
+        raise ValueError(f"the controller was built with batch={own}, the run has batch={batch}: "
+                         "build the controller with the run's batch")
+    N = 1 if batch is None else batch
     if seeds is None:
         seeds = [None] * N if seed is None else [int(seed) + i for i in range(N)]
-    n = round(t_final / dt) + 1
-    t = np.arange(n) * dt
+    return batch, seeds
+
+
+def _disturbance(disturbance) -> Disturbance:
     if isinstance(disturbance, dict):
         unknown = set(disturbance) - {"input", "output"}
         if unknown:
             raise ValueError(f"disturbance keys must be 'input' and 'output'; got {unknown}")
-        disturbance = Disturbance(**disturbance)
-    disturbance = disturbance or Disturbance()
-    r = _series("reference", reference, t, N)
-    d_in = _series("disturbance.input", disturbance.input, t, N)
-    d_out = _series("disturbance.output", disturbance.output, t, N)
-    if noise is None:
-        v = np.zeros((n, N))
-    else:
-        sigma = np.broadcast_to(_checks.finite_array("noise", noise), (N,))
-        if np.any(sigma < 0):
-            raise ValueError(f"noise must be >= 0; got {noise}")
-        v = np.stack([np.random.default_rng(s).standard_normal(n) for s in seeds], axis=1) * sigma
-    plant = as_plant(plant, dt)
-    plant.reset(N)
-    controller.reset()
-    actuator = Actuator(limits, rate_limit)
-    applied = getattr(controller, "applied", None)
-    advance = getattr(controller, "_advance", None)
-    if advance is not None:
-        controller.ensure(N)
-    else:  # a controller of the user's own: the public step, with its output checked
-        def advance(rk, yk):
-            return np.asarray(controller.step(rk, yk), dtype=float).reshape(N)
-    has_d_out, has_d_in, has_noise = d_out.any(), d_in.any(), noise is not None
+        return Disturbance(**disturbance)
+    return disturbance or Disturbance()
 
-    Y = np.empty((n, N))
-    U = np.empty((n, N))
-    records: list[tuple[np.ndarray, np.ndarray]] = []
+
+def _noise(noise, seeds: list, n: int, N: int) -> np.ndarray:
+    """White measurement noise (n, N), member i drawn with ``seeds[i]``."""
+    if noise is None:
+        return np.zeros((n, N))
+    sigma = np.broadcast_to(_checks.finite_array("noise", noise), (N,))
+    if np.any(sigma < 0):
+        raise ValueError(f"noise must be >= 0; got {noise}")
+    return np.stack([np.random.default_rng(s).standard_normal(n) for s in seeds], axis=1) * sigma
+
+
+class _ForeignPlant(Plant):
+    """A plant object of the user's own (``reset``/``output``/``step``) behind the hot path."""
+
+    def __init__(self, plant, dt, batch):
+        super().__init__(dt, batch)
+        self.plant = plant
+
+    def _allocate(self, N):
+        self.plant.reset()
+
+    def observe(self):
+        return np.asarray(self.plant.output(), dtype=float).reshape(self.size)
+
+    def advance(self, u, t):
+        self.plant.step(float(u[0]) if self.batch is None else u, t)
+
+
+def _engine_plant(plant, dt, batch) -> Plant:
+    """The plant, checked against the run's batch, reset."""
+    if not isinstance(plant, Plant):
+        plant = _ForeignPlant(plant, dt, batch)
+    elif plant.batch != batch:
+        raise ValueError(f"the plant was built with batch={plant.batch}, the run has "
+                         f"batch={batch}: build it with the run's batch")
+    plant.reset()
+    return plant
+
+
+def _controller_step(controller, batch):
+    """The controller's unchecked step on (N,) arrays: its ``advance`` if it is one of ours,
+    else its public ``step`` with the output checked."""
+    if hasattr(controller, "advance") and hasattr(controller, "batch"):
+        return controller.advance
+    N = 1 if batch is None else batch
+
+    def advance(rk, yk):
+        if batch is None:
+            return np.asarray(controller.step(float(rk[0]), float(yk[0])), dtype=float).reshape(1)
+        return np.asarray(controller.step(rk, yk), dtype=float).reshape(N)
+    return advance
+
+
+def _loop(plant: Plant, controller, batch, dt, t, r, d_in, d_out, v, actuator: Actuator):
+    """The per-sample loop of the module docstring: output Y (n, N), applied input U (n, N) and
+    the controller's logged signals."""
+    n, N = r.shape
+    advance = _controller_step(controller, batch)
+    applied = getattr(controller, "applied", None)
+    has_d_out, has_d_in, has_noise = d_out.any(), d_in.any(), v.any()
+    Y, U = np.empty((n, N)), np.empty((n, N))
+    records: list[tuple[str, np.ndarray, np.ndarray]] = []
     u_prev = np.zeros(N)
     for k in range(n):
-        y = plant.output()
+        y = plant.observe()
         if has_d_out:
             y = y + d_out[k]
         ym = y + v[k] if has_noise else y
@@ -239,23 +322,12 @@ def simulate(
         U[k] = u
         if k == 0:
             log = getattr(controller, "log", None) or {}
-            records = [(np.empty((n, *np.shape(val))), val) for val in log.values()]
-            names = list(log)
-        for buf, val in records:
+            records = [(name, np.empty((n, *np.shape(val))), val) for name, val in log.items()]
+        for _, buf, val in records:
             buf[k] = val
-        plant.step(u + d_in[k] if has_d_in else u, t[k])
+        plant.advance(u + d_in[k] if has_d_in else u, t[k])
         u_prev = U[k]
-    signals = {name: buf for name, (buf, _) in zip(names, records, strict=True)}
-    metrics = step_metrics(t, r, Y, U)
-    y_meas = Y + v
-    if single:
-        r, Y, y_meas, U = r[:, 0], Y[:, 0], y_meas[:, 0], U[:, 0]
-        signals = {k: (s[:, 0] if s.ndim >= 2 and s.shape[1] == 1 else s)
-                   for k, s in signals.items()}
-        metrics = {k: (bool(m[0]) if m.dtype == bool else float(m[0])) for k, m in metrics.items()}
-    for name, value in getattr(controller, "summary", lambda: {})().items():
-        metrics[name] = value
-    return SimulationResult(t=t, r=r, y=Y, y_meas=y_meas, u=U, signals=signals, metrics=metrics)
+    return Y, U, {name: buf for name, buf, _ in records}
 
 
 def _all_finite(x: np.ndarray) -> bool:

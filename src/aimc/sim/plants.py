@@ -1,9 +1,12 @@
 """Simulated plants for the closed-loop engine. Every state carries a leading batch axis.
 
-A plant has ``reset(batch)``, ``output()`` → y(k) of shape (N,) from the current state, and
-``step(u, t)``, which advances from t to t + dt with the input held constant (zero-order hold).
-The engine reads the output before the controller acts, so a plant may not feed its input
-straight through to its output without delay.
+A plant has ``dt`` and ``batch`` fixed at construction, ``reset()`` (back to rest),
+``output()`` → y(k) from the current state, and ``step(u, t)``, which advances from t to t + dt
+with the input held constant (zero-order hold); with ``batch=None`` these take and return
+floats, with ``batch=N`` (N,) arrays. The engine uses the unchecked hot-path pair
+``observe()`` → the (N,) output buffer and ``advance(u, t)`` with an (N,) array (N = 1 for
+``batch=None``). The engine reads the output before the controller acts, so a plant may not
+feed its input straight through to its output without delay.
 
 * :class:`LTIPlant` — a continuous rational model plus dead time, discretised exactly: the state
   advances by ``x ← Φ x + Γ0 u(k−ℓ) + Γ1 u(k−ℓ−1)`` with the delay θ = ℓ·dt + τ' split into
@@ -26,44 +29,12 @@ from collections.abc import Callable
 import control
 import numpy as np
 from numba import njit, prange
-from scipy import linalg, signal
+from scipy import signal
 
 from .. import _checks
 from .._jit import kernel
 from ..models.arx import ARX
-from ..models.process import FOPTD, SOPTD, DelayedTF
-
-#: A delay within this many samples of a whole number counts as whole.
-SAMPLE_TOLERANCE = 1e-9
-
-
-def zoh_matrices(A, B, dt, frac):
-    """Φ = e^{A dt}, Γ0 = ∫0^{dt−τ'} e^{As} ds B, Γ1 = e^{A(dt−τ')} ∫0^{τ'} e^{As} ds B."""
-    n = A.shape[0]
-
-    def expm_aug(t):
-        m = np.zeros((n + 1, n + 1))
-        m[:n, :n] = A * t
-        m[:n, n] = B * t
-        e = linalg.expm(m)
-        return e[:n, :n], e[:n, n]
-
-    phi, gamma = expm_aug(dt)
-    if frac == 0.0:
-        return phi, gamma, np.zeros(n)
-    phi_rest, gamma0 = expm_aug(dt - frac)
-    _, gamma_frac = expm_aug(frac)
-    return phi, gamma0, phi_rest @ gamma_frac
-
-
-def split_delay(delay: float, dt: float) -> tuple[int, float]:
-    """θ = ℓ·dt + τ' with ℓ whole and 0 <= τ' < dt."""
-    samples = delay / dt
-    whole = round(samples)
-    if abs(samples - whole) <= SAMPLE_TOLERANCE * max(1.0, samples):
-        return int(whole), 0.0
-    ell = math.floor(samples)
-    return ell, delay - ell * dt
+from ..models.process import FOPTD, SOPTD, DelayedTF, split_delay, zoh_matrices
 
 
 @kernel
@@ -128,7 +99,54 @@ def tf_realisation(m: DelayedTF) -> Realisation:
     return A, B[:, 0], C[0], float(D[0, 0]), m.delay
 
 
-class LTIPlant:
+class Plant:
+    """What every plant shares: ``dt`` and ``batch`` at construction, the checked public
+    ``output()``/``step(u, t)`` and the unchecked ``observe()``/``advance(u, t)``.
+
+    Subclasses implement ``_allocate(N)``, ``observe()`` and ``advance(u, t)``.
+    """
+
+    def __init__(self, dt: float, batch: int | None = None):
+        self.dt = _checks.positive("dt", dt)
+        self.batch = _checks.batch("batch", batch)
+
+    @property
+    def size(self) -> int:
+        """The number of members N (1 for ``batch=None``)."""
+        return 1 if self.batch is None else self.batch
+
+    def reset(self) -> None:
+        """Back to rest (zero state and input history, or the initial state)."""
+        self._allocate(self.size)
+
+    def _allocate(self, N: int) -> None:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def observe(self) -> np.ndarray:  # pragma: no cover - overridden
+        """y(k) as an (N,) buffer, valid until the next call (unchecked)."""
+        raise NotImplementedError
+
+    def advance(self, u: np.ndarray, t: float) -> None:  # pragma: no cover - overridden
+        """Advance from t to t + dt with the (N,) float64 input ``u`` held (unchecked)."""
+        raise NotImplementedError
+
+    def output(self):
+        """y(k): a float for ``batch=None``, else an (N,) array."""
+        y = self.observe()
+        return float(y[0]) if self.batch is None else np.array(y, dtype=float)
+
+    def step(self, u, t: float) -> None:
+        """Advance from t to t + dt with ``u`` (a number, or (N,) for a batch) held."""
+        u = np.asarray(u, dtype=float)
+        shape = () if self.batch is None else (self.size,)
+        if u.shape != shape:
+            raise ValueError(f"u must have shape {shape} (batch={self.batch}); got {u.shape}")
+        if not np.all(np.isfinite(u)):
+            raise ValueError(f"u must be finite; got {u}")
+        self.advance(np.ascontiguousarray(u.reshape(self.size)), _checks.real("t", t))
+
+
+class LTIPlant(Plant):
     """A continuous linear plant with dead time, exact ZOH at the simulation step.
 
     Parameters
@@ -140,11 +158,13 @@ class LTIPlant:
         Sample time (s).
     time_varying : bool
         Whether ``realisation`` depends on t (otherwise it is evaluated once).
+    batch : int, optional
+        Number of members N (``None``: one plant on floats).
     """
 
     def __init__(self, realisation: Callable[[float], Realisation], dt: float,
-                 time_varying: bool = False):
-        self.dt = _checks.positive("dt", dt)
+                 time_varying: bool = False, *, batch: int | None = None):
+        super().__init__(dt, batch)
         self._realise = realisation
         self.time_varying = time_varying
         A, _, _, D, delay = realisation(0.0)
@@ -157,6 +177,7 @@ class LTIPlant:
             )
         self._key = None
         self._ring_len = ell + 3
+        self.reset()
 
     def _matrices(self, t: float):
         A, B, C, D, delay = self._realise(t)
@@ -185,30 +206,29 @@ class LTIPlant:
             new[:, (self._pos - j) % length] = old[:, (self._pos - j) % L]
         self._ring = new
 
-    def reset(self, batch: int = 1) -> None:
-        """Zero state and input history for ``batch`` members."""
-        self._x = np.zeros((batch, self.n_states))
+    def _allocate(self, N: int) -> None:
+        self._x = np.zeros((N, self.n_states))
         self._xnew = np.zeros_like(self._x)
-        self._step_kernel = _lti_step.pick(batch)
-        self._ring = np.zeros((batch, self._ring_len))
+        self._step_kernel = _lti_step.pick(N)
+        self._ring = np.zeros((N, self._ring_len))
         self._pos = 0
-        self._y = np.zeros(batch)
+        self._y = np.zeros(N)
         self._key = None
         self._matrices(0.0)
 
-    def output(self) -> np.ndarray:
+    def observe(self) -> np.ndarray:
         """y(k) (shape (N,); an internal buffer, valid until the next call)."""
         _lti_output(self._x, self._ring, self._pos, self._c, self._d, self._lag, self._y)
         return self._y
 
-    def step(self, u: np.ndarray, t: float) -> None:
+    def advance(self, u: np.ndarray, t: float) -> None:
         """Advance from t to t + dt with the input ``u`` (N,) held."""
         if self.time_varying:
             self._matrices(t)
         self._pos = (self._pos + 1) % self._ring.shape[1]
         if self.n_states:
             self._step_kernel(self._x, self._ring, self._pos, u, self._phi, self._g0, self._g1,
-                      self._ell, self._xnew)
+                              self._ell, self._xnew)
         else:
             self._ring[:, self._pos] = u
 
@@ -241,7 +261,7 @@ def _arx_step(a, b, nk, y_hist, u_hist, u, y_out):
         y_out[m] = s
 
 
-class ARXPlant:
+class ARXPlant(Plant):
     """A discrete ARX plant, ``A(q⁻¹) y = q^(-nk) B(q⁻¹) u``.
 
     Parameters
@@ -250,10 +270,13 @@ class ARXPlant:
         The model, or ``t -> ARX`` for a time-varying plant (same na, nb, nk throughout).
     dt : float
         Simulation step; must equal the model's sample time.
+    batch : int, optional
+        Number of members N (``None``: one plant on floats).
     """
 
-    def __init__(self, model: ARX | Callable[[float], ARX], dt: float):
-        self.dt = _checks.positive("dt", dt)
+    def __init__(self, model: ARX | Callable[[float], ARX], dt: float, *,
+                 batch: int | None = None):
+        super().__init__(dt, batch)
         self.time_varying = callable(model) and not isinstance(model, ARX)
         self._model_at = model if self.time_varying else (lambda t: model)
         m = self._model_at(0.0)
@@ -264,33 +287,33 @@ class ARXPlant:
         if not math.isclose(m.dt, self.dt, rel_tol=1e-9):
             raise ValueError(f"the ARX model's sample time {m.dt} differs from dt={self.dt}")
         self.na, self.nb, self.nk = m.na, m.nb, m.nk
+        self.reset()
 
-    def reset(self, batch: int = 1) -> None:
-        """Zero history for ``batch`` members."""
-        self._y_hist = np.zeros((batch, max(self.na, 1)))
-        self._u_hist = np.zeros((batch, self.nk + self.nb))
-        self._y = np.zeros(batch)
+    def _allocate(self, N: int) -> None:
+        self._y_hist = np.zeros((N, max(self.na, 1)))
+        self._u_hist = np.zeros((N, self.nk + self.nb))
+        self._y = np.zeros(N)
+        self._y_out = np.zeros(N)
 
-    def output(self) -> np.ndarray:
-        """y(k)."""
-        return self._y.copy()
+    def observe(self) -> np.ndarray:
+        """y(k) (an internal buffer)."""
+        self._y_out[:] = self._y
+        return self._y_out
 
-    def step(self, u: np.ndarray, t: float) -> None:
+    def advance(self, u: np.ndarray, t: float) -> None:
         """Record u(k) and compute y(k+1)."""
         m = self._model_at(t + self.dt)
         if (m.na, m.nb, m.nk) != (self.na, self.nb, self.nk):
             raise ValueError("a time-varying ARX plant must keep na, nb and nk")
-        if self.na:
-            _arx_step(m.a, m.b, m.nk, self._y_hist, self._u_hist, u, self._y)
-        else:
-            _arx_step(m.a, m.b, m.nk, self._y_hist[:, :0], self._u_hist, u, self._y)
+        y_hist = self._y_hist if self.na else self._y_hist[:, :0]
+        _arx_step(m.a, m.b, m.nk, y_hist, self._u_hist, u, self._y)
 
 
-class StateSpacePlant:
+class StateSpacePlant(Plant):
     """A discrete python-control state-space (or transfer-function) plant with D = 0."""
 
-    def __init__(self, sys, dt: float):
-        self.dt = _checks.positive("dt", dt)
+    def __init__(self, sys, dt: float, *, batch: int | None = None):
+        super().__init__(dt, batch)
         ss = control.ss(sys)
         if not ss.isdtime(strict=True) or not math.isclose(float(ss.dt), self.dt, rel_tol=1e-9):
             raise ValueError(f"sys must be discrete with sample time dt={self.dt}; got {ss.dt}")
@@ -300,27 +323,28 @@ class StateSpacePlant:
             raise ValueError("sys must have D = 0 (no direct feed-through)")
         self._phi = np.asarray(ss.A, dtype=float)
         self._g0 = np.asarray(ss.B, dtype=float)[:, 0]
+        self._g1 = np.zeros_like(self._g0)
         self._c = np.asarray(ss.C, dtype=float)[0]
         self.n_states = self._phi.shape[0]
+        self.reset()
 
-    def reset(self, batch: int = 1) -> None:
-        """Zero state."""
-        self._x = np.zeros((batch, self.n_states))
+    def _allocate(self, N: int) -> None:
+        self._x = np.zeros((N, self.n_states))
         self._xnew = np.zeros_like(self._x)
-        self._ring = np.zeros((batch, 2))
-        self._y = np.zeros(batch)
+        self._ring = np.zeros((N, 2))
+        self._y = np.zeros(N)
 
-    def output(self) -> np.ndarray:
+    def observe(self) -> np.ndarray:
         """y(k) = C x(k)."""
-        return self._x @ self._c
+        np.dot(self._x, self._c, out=self._y)
+        return self._y
 
-    def step(self, u: np.ndarray, t: float) -> None:
+    def advance(self, u: np.ndarray, t: float) -> None:
         """x(k+1) = A x(k) + B u(k)."""
-        _lti_step(self._x, self._ring, 0, u, self._phi, self._g0, np.zeros_like(self._g0), 0,
-                  self._xnew)
+        _lti_step(self._x, self._ring, 0, u, self._phi, self._g0, self._g1, 0, self._xnew)
 
 
-class NonlinearPlant:
+class NonlinearPlant(Plant):
     """``dx/dt = f(x, u, t)``, integrated with the classical RK4 at ``substeps`` per sample.
 
     Parameters
@@ -335,27 +359,33 @@ class NonlinearPlant:
         ``h(x) -> (N,)``; default the first state.
     substeps : int, default 1
         RK4 steps per sample (the input is held over the sample).
+    batch : int, optional
+        Number of members N (``None``: one plant on floats; an (N, n) ``x0`` needs
+        ``batch=N``).
     """
 
     def __init__(self, f: Callable, x0, dt: float, output: Callable | None = None,
-                 substeps: int = 1):
+                 substeps: int = 1, *, batch: int | None = None):
+        super().__init__(dt, batch)
         self.f = f
         self.x0 = _checks.finite_array("x0", x0)
         if self.x0.ndim not in (1, 2):
             raise ValueError(f"x0 must have shape (n,) or (N, n); got {self.x0.shape}")
-        self.dt = _checks.positive("dt", dt)
+        if self.x0.ndim == 2 and self.x0.shape[0] != self.size:
+            raise ValueError(f"x0 of shape {self.x0.shape} needs batch={self.x0.shape[0]}; "
+                             f"got batch={self.batch}")
         self.h = output or (lambda x: x[:, 0])
         self.substeps = _checks.integer("substeps", substeps, minimum=1)
+        self.reset()
 
-    def reset(self, batch: int = 1) -> None:
-        """Start from x0."""
-        self._x = np.broadcast_to(self.x0, (batch, self.x0.shape[-1])).astype(float).copy()
+    def _allocate(self, N: int) -> None:
+        self._x = np.broadcast_to(self.x0, (N, self.x0.shape[-1])).astype(float).copy()
 
-    def output(self) -> np.ndarray:
+    def observe(self) -> np.ndarray:
         """y(k) = h(x(k))."""
-        return np.asarray(self.h(self._x), dtype=float)
+        return np.asarray(self.h(self._x), dtype=float).reshape(self.size)
 
-    def step(self, u: np.ndarray, t: float) -> None:
+    def advance(self, u: np.ndarray, t: float) -> None:
         """One sample of RK4 with u held."""
         h = self.dt / self.substeps
         x = self._x
@@ -374,29 +404,31 @@ class NonlinearPlant:
         return self._x.copy()
 
 
-def as_plant(obj, dt: float):
-    """Turn a model into a plant for :func:`aimc.simulate`.
+def as_plant(obj, dt: float, batch: int | None = None):
+    """Turn a model into a plant for :func:`aimc.simulate` with ``batch`` members.
 
     FOPTD and SOPTD keep a physical realisation (so time-varying K, T, θ act on a state that
     keeps its meaning); other :class:`~aimc.DelayedTF` use scipy's canonical form; ``ARX`` and
-    discrete python-control systems run as they are; anything with ``reset``/``output``/``step``
-    is returned unchanged.
+    discrete python-control systems run as they are; a :class:`Plant` (or any object with
+    ``reset``/``output``/``step``) is returned unchanged.
     """
-    if all(hasattr(obj, a) for a in ("reset", "output", "step")):
+    if isinstance(obj, Plant) or all(hasattr(obj, a) for a in ("reset", "output", "step")):
         return obj
     if isinstance(obj, FOPTD):
-        return LTIPlant(lambda t: foptd_realisation(*obj.params_at(t)), dt, obj.time_varying)
+        return LTIPlant(lambda t: foptd_realisation(*obj.params_at(t)), dt, obj.time_varying,
+                        batch=batch)
     if isinstance(obj, SOPTD):
-        return LTIPlant(lambda t: soptd_realisation(*obj.params_at(t)), dt, obj.time_varying)
+        return LTIPlant(lambda t: soptd_realisation(*obj.params_at(t)), dt, obj.time_varying,
+                        batch=batch)
     if isinstance(obj, DelayedTF):
         real = tf_realisation(obj)
-        return LTIPlant(lambda t: real, dt)
+        return LTIPlant(lambda t: real, dt, batch=batch)
     if isinstance(obj, ARX):
-        return ARXPlant(obj, dt)
+        return ARXPlant(obj, dt, batch=batch)
     if isinstance(obj, control.TransferFunction | control.StateSpace):
         if obj.isdtime(strict=True):
-            return StateSpacePlant(obj, dt)
-        return as_plant(DelayedTF(control.tf(obj)), dt)
+            return StateSpacePlant(obj, dt, batch=batch)
+        return as_plant(DelayedTF(control.tf(obj)), dt, batch)
     raise TypeError(
         "plant must be an FOPTD, SOPTD, DelayedTF, ARX, python-control system or an object with "
         f"reset/output/step; got {type(obj).__name__}"
