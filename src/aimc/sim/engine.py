@@ -142,6 +142,20 @@ class SimulationResult:
             if getattr(self, name) is None and name in self.signals:
                 setattr(self, name, self.signals[name])
 
+    def plot(self, ax=None, *, members: int = 10):
+        """Reference, output and input against time as a matplotlib Figure
+        (:func:`aimc.sim.result_plot.plot`)."""
+        from .result_plot import plot
+
+        return plot(self, ax, members=members)
+
+    def to_pandas(self):
+        """One row per sample (a batch in long format with a ``member`` column) as a pandas
+        DataFrame (:func:`aimc.sim.result_plot.to_pandas`; needs ``aimc[pandas]``)."""
+        from .result_plot import to_pandas
+
+        return to_pandas(self)
+
 
 def simulate(
     plant,
