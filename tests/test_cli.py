@@ -1,11 +1,24 @@
 """The command line: subcommands, JSON schema, errors."""
 
+import functools
 import json
+import math
 
+import numpy as np
 import pytest
 
+import aimc.autoland
 from aimc import imc_pid
-from aimc.cli import main
+from aimc.cli import _print_json, main
+
+
+def _refuse(token):
+    raise ValueError(f"{token} is not standard JSON")
+
+
+def strict_json(text: str):
+    """``json.loads`` that fails on the NaN, Infinity and -Infinity tokens."""
+    return json.loads(text, parse_constant=_refuse)
 
 
 def test_help_lists_subcommands(capsys):
@@ -18,7 +31,7 @@ def test_help_lists_subcommands(capsys):
 
 def test_design_json_for_a_user_process(capsys):
     assert main(["design", "--foptd", "2", "10", "1", "--json"]) == 0
-    result = json.loads(capsys.readouterr().out)
+    result = strict_json(capsys.readouterr().out)
     rows = {r["rule"]: r for r in result["rows"]}
     assert set(rows) >= {"imc (exact)", "imc-pid eq.16", "simc-pi", "amigo-pid", "zn-pid"}
     expected = imc_pid(2.0, 10.0, 1.0, 1.0)
@@ -34,7 +47,7 @@ def test_design_bad_process_is_an_error_not_a_traceback(capsys):
 
 def test_rls_demo_json_reproduces_figure_4(capsys, tmp_path):
     assert main(["rls-demo", "--json", "--out", str(tmp_path)]) == 0
-    result = json.loads(capsys.readouterr().out)
+    result = strict_json(capsys.readouterr().out)
     assert result["theta_true"] == [1.5, 0.6, 2.0, -1.4]
     assert result["converged_step"] is not None and result["converged_step"] <= 7  # paper: ~7
     for est, true in zip(result["theta_final"], result["theta_true"], strict=True):
@@ -47,14 +60,14 @@ def test_rls_demo_with_output_noise_shows_the_bias(capsys, tmp_path):
     args = ["rls-demo", "--json", "--output-noise-std", "0.5", "--steps", "2000",
             "--out", str(tmp_path)]
     assert main(args) == 0
-    result = json.loads(capsys.readouterr().out)
+    result = strict_json(capsys.readouterr().out)
     assert result["error_iv"] < 0.5 * result["error_rls"]
     assert (tmp_path / "rls_bias.png").exists()
 
 
 def test_processes_json_rows(capsys, tmp_path):
     assert main(["processes", "--json", "--out", str(tmp_path)]) == 0
-    rows = json.loads(capsys.readouterr().out)
+    rows = strict_json(capsys.readouterr().out)
     names = {"zn-pid", "simc-pi", "imc-pid", "imc", "aimc", "aimc-mrac"}
     scenarios = {r["scenario"] for r in rows}
     assert {"drift", "gain-drop", "gain-rise", "delay+30%", "delay-30%", "load+noise",
@@ -72,7 +85,7 @@ def test_processes_json_rows(capsys, tmp_path):
 
 def test_aircraft_json_schema(capsys):
     assert main(["aircraft", "--json"]) == 0
-    r = json.loads(capsys.readouterr().out)
+    r = strict_json(capsys.readouterr().out)
     for name in ("landing", "cruise"):
         t = r["trim"][name]
         assert {"airspeed", "alpha_deg", "throttle", "elevator_deg", "gamma_deg"} <= set(t)
@@ -98,7 +111,7 @@ LANDING_KEYS = {"x", "y", "sink_rate", "airspeed", "ground_speed", "pitch_deg", 
 def test_landing_json_schema(capsys, tmp_path):
     assert main(["landing", "--controller", "aimc", "--wind", "-6,-10,0", "--seed", "1",
                  "--json", "--out", str(tmp_path)]) == 0
-    r = json.loads(capsys.readouterr().out)
+    r = strict_json(capsys.readouterr().out)
     assert LANDING_KEYS <= set(r)
     assert r["controller"] == "aimc" and r["wind"] == [-6.0, -10.0, 0.0] and r["seed"] == 1
     for key in LANDING_KEYS - {"bounced"}:
@@ -114,3 +127,37 @@ def test_landing_bad_wind_is_an_error_not_a_traceback(capsys):
     with pytest.raises(SystemExit):
         main(["landing", "--turbulence", "gale"])
     assert "invalid choice" in capsys.readouterr().err
+
+
+def test_strict_json_refuses_non_standard_tokens():
+    for text in ("NaN", "[Infinity]", '{"a": -Infinity}'):
+        with pytest.raises(ValueError, match="not standard JSON"):
+            strict_json(text)
+
+
+def test_json_non_finite_floats_and_numpy_values_print_as_null(capsys):
+    _print_json({"nan": math.nan, "inf": math.inf, "minus_inf": -math.inf,
+                 "array": np.array([1.0, np.nan, np.inf]), "scalar": np.float32("nan"),
+                 "int": np.int64(3), "flag": np.bool_(True), "pair": (0.5, -np.inf)})
+    assert strict_json(capsys.readouterr().out) == {
+        "nan": None, "inf": None, "minus_inf": None, "array": [1.0, None, None],
+        "scalar": None, "int": 3, "flag": True, "pair": [0.5, None]}
+
+
+def test_design_json_has_null_for_the_exact_imc_gains(capsys):
+    # the exact IMC controller is not a PID: its kp, ti and td are nan in design_demo.run
+    assert main(["design", "--foptd", "1", "10", "1", "--json"]) == 0
+    rows = {r["rule"]: r for r in strict_json(capsys.readouterr().out)["rows"]}
+    assert rows["imc (exact)"]["kp"] is None
+    assert rows["imc (exact)"]["ti"] is None and rows["imc (exact)"]["td"] is None
+    assert rows["imc (exact)"]["Ms"] > 1.0
+
+
+def test_landing_json_rollout_distance_is_null_when_the_run_ends_first(capsys, monkeypatch):
+    # calm-air AIMC touches down at t ≈ 79 s and stops ≈ 335 m later; 85 s is too short to stop
+    monkeypatch.setattr(aimc.autoland, "fly", functools.partial(aimc.autoland.fly, t_max=85.0))
+    assert main(["landing", "--controller", "aimc", "--json"]) == 0
+    r = strict_json(capsys.readouterr().out)
+    assert r["touched_down"] is True and r["stopped"] is False
+    assert r["rollout_distance"] is None
+    assert isinstance(r["x"], float) and abs(r["x"]) < 5.0

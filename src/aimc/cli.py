@@ -11,27 +11,23 @@ from pathlib import Path
 from .experiments.report import markdown_table
 
 
-def _json_default(o):
-    if isinstance(o, float) and not math.isfinite(o):
-        return str(o)
-    if hasattr(o, "tolist"):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def _finite(obj):
-    """Replace non-finite floats by strings so the JSON is standard."""
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return "inf" if obj > 0 else ("-inf" if obj < 0 else "nan")
+def _plain(obj):
+    """``obj`` as plain JSON values: numpy arrays and scalars unpacked, tuples as lists and
+    every non-finite float (nan, ±inf) as None, so that it prints as ``null``."""
+    if hasattr(obj, "tolist"):  # numpy arrays and scalars
+        obj = obj.tolist()
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
     if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
+        return {k: _plain(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
+        return [_plain(v) for v in obj]
     return obj
 
 
 def _print_json(obj) -> None:
-    print(json.dumps(_finite(obj), default=_json_default, indent=2))
+    """Print ``obj`` as standard JSON (RFC 8259: no NaN or Infinity tokens)."""
+    print(json.dumps(_plain(obj), allow_nan=False, indent=2))
 
 
 def cmd_design(args) -> int:
