@@ -3,10 +3,15 @@
 import functools
 import json
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import aimc
 import aimc.autoland
 from aimc import imc_pid
 from aimc.cli import _print_json, main
@@ -161,3 +166,34 @@ def test_landing_json_rollout_distance_is_null_when_the_run_ends_first(capsys, m
     assert r["touched_down"] is True and r["stopped"] is False
     assert r["rollout_distance"] is None
     assert isinstance(r["x"], float) and abs(r["x"]) < 5.0
+
+
+def test_figures_leave_the_matplotlib_backend_alone(capsys, tmp_path, monkeypatch):
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    plt.close(plt.figure())  # let pyplot resolve the backend it was given
+    before = matplotlib.get_backend()
+
+    def refuse(*args, **kwargs):
+        raise AssertionError(f"library code called matplotlib.use{args}")
+
+    monkeypatch.setattr(matplotlib, "use", refuse)
+    assert main(["design", "--foptd", "1", "10", "1", "--out", str(tmp_path)]) == 0
+    assert main(["rls-demo", "--out", str(tmp_path)]) == 0
+    assert matplotlib.get_backend() == before
+    assert (tmp_path / "design_sensitivity.png").exists() and (tmp_path / "fig4_rls.png").exists()
+
+
+def test_a_user_backend_survives_importing_aimc_and_drawing(tmp_path):
+    # a fresh interpreter with the headless svg backend chosen by the user, not Agg
+    code = ("import matplotlib, aimc; from aimc.cli import main; "
+            f"main(['design', '--foptd', '1', '10', '1', '--out', {str(tmp_path)!r}]); "
+            "print('backend:', matplotlib.get_backend())")
+    env = {**os.environ, "MPLBACKEND": "svg",
+           "PYTHONPATH": os.pathsep.join([str(Path(aimc.__file__).parents[1]),
+                                          os.environ.get("PYTHONPATH", "")])}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                          check=True)
+    assert done.stdout.splitlines()[-1] == "backend: svg"
+    assert (tmp_path / "design_sensitivity.png").stat().st_size > 10_000

@@ -144,9 +144,6 @@ def cmd_landing(args) -> int:
 
 
 def _landing_figure(res, out: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out.mkdir(parents=True, exist_ok=True)

@@ -106,9 +106,6 @@ def run(cases: list[Case] | None = None) -> dict:
 
 def figure(cases: list[Case], out: Path) -> Path:
     """|S(jω)| of IMC and four rules for every process, one panel per process."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(cases), figsize=(4 * len(cases), 3.4), squeeze=False)

@@ -63,9 +63,6 @@ def run(factors=FACTORS, wind=(0.0, 0.0, 0.0), seed: int = 0) -> list[dict]:
 
 def figure(rows: list[dict], path: Path) -> Path:
     """Touchdown x, sink rate and pitch-rate error against the elevator factor."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -99,9 +96,6 @@ def figure(rows: list[dict], path: Path) -> Path:
 def time_series_figure(path: Path, k: float = 0.6, wind=(0.0, 0.0, 0.0)) -> Path:
     """The final approach with the elevator at ``k``: height against the track, and the
     pitch-rate loop, fixed IMC beside AIMC."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     params = load_params()

@@ -171,9 +171,6 @@ def run(seed: int = 0) -> tuple[list[dict], dict]:
 
 def figure(sc: Scenario, series: dict, out: Path) -> Path:
     """y and u against t for every controller of one scenario."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, (ax_y, ax_u) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)

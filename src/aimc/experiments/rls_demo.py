@@ -86,9 +86,6 @@ def run(noise_std: float = 0.1, output_noise_std: float = 0.0, seed: int = 0,
 
 def figures(result: dict, out: Path) -> list[Path]:
     """Figure 4 (estimates against the true values) and, with output noise, RLS beside IV."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out.mkdir(parents=True, exist_ok=True)

@@ -110,9 +110,6 @@ def monte_carlo(n: int = 200, turbulence: str = "light",
 
 def scatter_figure(points: dict, path: Path, turbulence: str = "light") -> Path:
     """Touchdown points (x against sink rate) of the Monte Carlo, IMC and AIMC per wind."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -160,9 +157,6 @@ def markdown(rows: list[dict]) -> str:
 
 def figures(results: dict, out: Path) -> list[Path]:
     """Figures 6–17: height, airspeed and ground speed, sink rate and pitch against time."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out.mkdir(parents=True, exist_ok=True)
@@ -206,9 +200,6 @@ def q_tracking_figure(results: dict, path: Path, wind: str = "windward",
                       window=(46.0, 58.0)) -> Path:
     """The pitch-rate loop at the break from the steep to the shallow descent: command and
     response, IMC against AIMC."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
