@@ -197,3 +197,27 @@ def test_a_user_backend_survives_importing_aimc_and_drawing(tmp_path):
                           check=True)
     assert done.stdout.splitlines()[-1] == "backend: svg"
     assert (tmp_path / "design_sensitivity.png").stat().st_size > 10_000
+
+
+def test_reproduce_runs_its_table_of_studies(capsys, tmp_path, monkeypatch):
+    import aimc.cli
+
+    def first(out, args):
+        (out / "a.png").write_bytes(b"png")
+        return aimc.cli._Section("## First\n\nbody", [out / "a.png"])
+
+    def second(out, args):
+        return aimc.cli._Section(f"## Second, {args.landings} landings",
+                                 ["3 figures in somewhere"],
+                                 csv_rows=[{"k": 1, "v": 0.5}, {"k": 2, "v": 1.5}])
+
+    monkeypatch.setattr(aimc.cli, "STUDIES", (("one", first), ("two", second)))
+    assert main(["reproduce", "--out", str(tmp_path), "--landings", "7"]) == 0
+    assert (tmp_path / "one.md").read_text() == "## First\n\nbody\n"
+    assert (tmp_path / "two.md").read_text() == "## Second, 7 landings\n"
+    assert (tmp_path / "two.csv").read_text().splitlines() == ["k,v", "1,0.5", "2,1.5"]
+    assert not (tmp_path / "one.csv").exists()
+    assert capsys.readouterr().out == (
+        f"## First\n\nbody\n\nwrote {tmp_path / 'one.md'} and {tmp_path / 'a.png'}\n\n"
+        f"## Second, 7 landings\n\nwrote {tmp_path / 'two.csv'}, {tmp_path / 'two.md'} and "
+        "3 figures in somewhere\n")

@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 from .experiments.report import markdown_table
@@ -165,90 +166,133 @@ def _landing_figure(res, out: Path) -> Path:
     return path
 
 
-def cmd_reproduce(args) -> int:
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+@dataclass(frozen=True)
+class _Section:
+    """What one study of ``aimc reproduce`` hands back: its Markdown section (written to
+    ``NAME.md`` and printed), the table for ``NAME.csv`` if it has one, and the other things
+    it wrote (paths, or phrases such as "7 figures in out/processes") for the "wrote" line."""
+
+    markdown: str
+    outputs: list
+    csv_rows: list[dict] | None = None
+
+
+def _study_design(out: Path, args) -> _Section:
     from .experiments import design_demo
 
     result = design_demo.run()
     figure = design_demo.figure(design_demo.default_cases(), out)
-    text = (
-        "## IMC and tuning-rule designs (paper §2–2.2)\n\n"
-        + markdown_table(result["rows"])
-        + "\n\n### Robust λ (±20 % gain, ±30 % delay)\n\n"
-        + markdown_table(result["robust"])
-        + "\n"
-    )
-    (out / "design.md").write_text(text)
-    print(text)
-    print(f"wrote {out / 'design.md'} and {figure}\n")
+    return _Section("## IMC and tuning-rule designs (paper §2–2.2)\n\n"
+                    + markdown_table(result["rows"])
+                    + "\n\n### Robust λ (±20 % gain, ±30 % delay)\n\n"
+                    + markdown_table(result["robust"]), [figure])
 
+
+def _study_rls(out: Path, args) -> _Section:
     from .experiments import rls_demo
 
     fig4 = rls_demo.run()
     rls_demo.figures(fig4, out)
     bias = rls_demo.run(output_noise_std=0.5, steps=2000)
     rls_demo.figures(bias, out / "rls_bias")
+    noisy = "output noise σ = 0.5, 2000 steps"
     rows = [
         {"experiment": "Figure 4 (σ_u = 0.1, 50 steps)", "estimator": "least squares",
          "theta_final": _round(fig4["theta_final"]), "converged_step": fig4["converged_step"],
          "max_rel_error": fig4["error_rls"]},
-        {"experiment": "output noise σ = 0.5, 2000 steps", "estimator": "least squares",
+        {"experiment": noisy, "estimator": "least squares",
          "theta_final": _round(bias["theta_final"]), "converged_step": bias["converged_step"],
          "max_rel_error": bias["error_rls"]},
-        {"experiment": "output noise σ = 0.5, 2000 steps", "estimator": "instrumental variables",
+        {"experiment": noisy, "estimator": "instrumental variables",
          "theta_final": _round(bias["theta_final_iv"]),
          "converged_step": bias["converged_step_iv"], "max_rel_error": bias["error_iv"]},
     ]
-    text = ("## Parameter adaptation (paper §3.1, Figure 4; true θ = [1.5, 0.6, 2, -1.4], "
-            "paper: converged in about 7 steps)\n\n" + markdown_table(rows) + "\n")
-    (out / "rls.md").write_text(text)
-    print(text)
-    print(f"wrote {out / 'rls.md'}, {out / 'fig4_rls.png'} and {out / 'rls_bias'}\n")
+    return _Section("## Parameter adaptation (paper §3.1, Figure 4; true θ = [1.5, 0.6, 2, -1.4], "
+                    "paper: converged in about 7 steps)\n\n" + markdown_table(rows),
+                    [out / "fig4_rls.png", out / "rls_bias"])
 
+
+def _study_processes(out: Path, args) -> _Section:
     rows, figures = _processes(out / "processes")
-    text = ("## Process scenarios: AIMC against fixed IMC and PID\n\n"
-            + markdown_table(rows, PROCESS_COLUMNS, digits=3) + "\n")
-    (out / "processes.md").write_text(text)
-    print(text)
-    print(f"wrote {out / 'processes.md'} and {len(figures)} figures in {out / 'processes'}\n")
+    return _Section("## Process scenarios: AIMC against fixed IMC and PID\n\n"
+                    + markdown_table(rows, PROCESS_COLUMNS, digits=3),
+                    [f"{len(figures)} figures in {out / 'processes'}"])
 
+
+def _study_table3(out: Path, args) -> _Section:
     from .experiments import table3
 
     rows, results = table3.run()
-    table3.write_csv(rows, out / "table3.csv")
-    text = ("## Table 3: touchdown of the UAV under three winds (ours beside the paper's)\n\n"
-            + table3.markdown(rows) + "\n")
-    (out / "table3.md").write_text(text)
     paths = table3.figures(results, out / "landing")
-    print(text)
-    print(f"wrote {out / 'table3.csv'}, {out / 'table3.md'} and {len(paths)} figures "
-          f"(6–17 and the pitch-rate loop) in {out / 'landing'}\n")
+    return _Section("## Table 3: touchdown of the UAV under three winds (ours beside the "
+                    "paper's)\n\n" + table3.markdown(rows),
+                    [f"{len(paths)} figures (6–17 and the pitch-rate loop) in {out / 'landing'}"],
+                    csv_rows=rows)
+
+
+def _study_monte_carlo(out: Path, args) -> _Section:
+    from .experiments import table3
 
     n = args.landings
     rows, points = table3.monte_carlo(n=n, turbulence="light")
-    table3.write_csv(rows, out / "table3_monte_carlo.csv")
-    fig = table3.scatter_figure(points, out / "landing" / "touchdown_scatter.png")
-    text = (f"## Table 3 in light turbulence: {n} landings per cell, the same seeds for every "
-            "controller (AIMC also without its MRAC compensation)\n\n"
-            + markdown_table(rows, digits=3) + "\n")
-    (out / "table3_monte_carlo.md").write_text(text)
-    print(text)
-    print(f"wrote {out / 'table3_monte_carlo.csv'}, {out / 'table3_monte_carlo.md'} and {fig}\n")
+    figure = table3.scatter_figure(points, out / "landing" / "touchdown_scatter.png")
+    return _Section(f"## Table 3 in light turbulence: {n} landings per cell, the same seeds for "
+                    "every controller (AIMC also without its MRAC compensation)\n\n"
+                    + markdown_table(rows, digits=3), [figure], csv_rows=rows)
 
+
+def _study_elevator(out: Path, args) -> _Section:
     from .experiments import elevator_mismatch
 
     rows = elevator_mismatch.run()
-    table3.write_csv(rows, out / "elevator_mismatch.csv")
-    fig = elevator_mismatch.figure(rows, out / "landing" / "elevator_mismatch.png")
-    elevator_mismatch.time_series_figure(out / "landing" / "elevator_0.6.png")
-    text = ("## Landing with an elevator stronger or weaker than designed (calm air, one seed)"
-            "\n\n" + markdown_table(rows, digits=3) + "\n")
-    (out / "elevator_mismatch.md").write_text(text)
-    print(text)
-    print(f"wrote {out / 'elevator_mismatch.csv'}, {out / 'elevator_mismatch.md'}, {fig} and "
-          f"{out / 'landing' / 'elevator_0.6.png'}")
+    figure = elevator_mismatch.figure(rows, out / "landing" / "elevator_mismatch.png")
+    series = elevator_mismatch.time_series_figure(out / "landing" / "elevator_0.6.png")
+    return _Section("## Landing with an elevator stronger or weaker than designed (calm air, "
+                    "one seed)\n\n" + markdown_table(rows, digits=3), [figure, series],
+                    csv_rows=rows)
+
+
+#: ``aimc reproduce``: (NAME, study) in the order they run; each study computes, writes its
+#: figures under the output folder and returns a :class:`_Section`.
+STUDIES = (
+    ("design", _study_design),
+    ("rls", _study_rls),
+    ("processes", _study_processes),
+    ("table3", _study_table3),
+    ("table3_monte_carlo", _study_monte_carlo),
+    ("elevator_mismatch", _study_elevator),
+)
+
+
+def _write_section(out: Path, name: str, section: _Section) -> list:
+    """``NAME.csv`` (if any) and ``NAME.md``; returns every path written, for the summary."""
+    written = []
+    if section.csv_rows is not None:
+        from .experiments.table3 import write_csv
+
+        written.append(write_csv(section.csv_rows, out / f"{name}.csv"))
+    md = out / f"{name}.md"
+    md.write_text(section.markdown + "\n")
+    return [*written, md, *section.outputs]
+
+
+def cmd_reproduce(args) -> int:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for i, (name, study) in enumerate(STUDIES):
+        section = study(out, args)
+        written = _write_section(out, name, section)
+        if i:
+            print()
+        print(section.markdown + "\n")
+        print(f"wrote {_and(written)}")
     return 0
+
+
+def _and(items) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    items = [str(x) for x in items]
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
 def _round(values, digits: int = 4) -> str:
