@@ -34,8 +34,8 @@ def aimc_run():
 @pytest.fixture(scope="module")
 def batch_run():
     nominal = aimc.FOPTD(1.0, 10.0, 2.0)
-    return aimc.simulate(nominal, aimc.AIMC(nominal, 2.0, 0.5), 20.0, 0.5, noise=0.01, seed=1,
-                         batch=4)
+    return aimc.simulate(nominal, aimc.AIMC(nominal, 2.0, 0.5, batch=4), 20.0, 0.5, noise=0.01,
+                         seed=1)
 
 
 @pytest.fixture(scope="module")
