@@ -10,7 +10,7 @@ from aimc.uav.dynamics import N_STATE, X_P, X_PD, X_Q, X_R, X_U, X_V, X_W, euler
 
 PARAMS = load_params()
 LANDING = trim(PARAMS, 45.0, -math.asin(2.0 / 45.0), 60.0)
-CMD = np.array([LANDING.elevator, 0.0, 0.0, LANDING.throttle, 0.0])
+CMD = np.array([LANDING.elevator, 0.0, 0.0, LANDING.throttle, 0.0, 0.0])
 
 
 def fly(ac, seconds, cmd=CMD):
@@ -66,7 +66,7 @@ def test_free_rigid_body_conserves_angular_momentum_and_energy():
         return R @ (inertia @ w), 0.5 * 200 * v_ned @ v_ned + 0.5 * w @ inertia @ w, v_ned
 
     H0, E0, v0 = invariants()
-    fly(ac, 10.0, np.zeros(5))
+    fly(ac, 10.0, np.zeros(6))
     H1, E1, v1 = invariants()
     np.testing.assert_allclose(H1, H0, rtol=1e-7, atol=1e-7 * np.linalg.norm(H0))
     assert E1 == pytest.approx(E0, rel=1e-8)
@@ -113,7 +113,7 @@ def test_gear_drop_settles_at_the_static_deflection():
     ac.reset(X)
     lowest = []
     for _ in range(round(6.0 / ac.dt)):
-        ac.step(np.zeros(5))
+        ac.step(np.zeros(6))
         lowest.append(ac.wheel_height[0])
     assert ac.weight_on_wheels[0]
     assert np.linalg.norm(ac.X[0, X_U: X_W + 1]) < 1e-3
@@ -133,7 +133,7 @@ def test_braking_stops_a_rolling_aircraft():
     X[X_U] = 20.0
     ac.reset(X)
     for _ in range(round(20.0 / ac.dt)):
-        ac.step(np.array([0.0, 0.0, 0.0, 0.0, 1.0]))
+        ac.step(np.array([0.0, 0.0, 0.0, 0.0, 1.0, 0.0]))
     assert np.hypot(*ac.velocity_ned[0, :2]) < 0.2
     assert 20.0 ** 2 / (2 * 9.81 * 0.6) < ac.X[0, 0] < 20.0 ** 2 / (2 * 9.81 * 0.25)
 
@@ -162,6 +162,62 @@ def test_nonfinite_state_is_reported():
         ac.step(cmd)
     with pytest.raises(ValueError, match=r"state must contain only finite"):
         ac.reset(np.full(N_STATE, np.nan))
+
+
+def test_commands_need_all_six_columns():
+    ac = Aircraft(PARAMS, batch=2)
+    ac.reset(LANDING.state)
+    for bad in (CMD[:5], np.tile(CMD[:5], (2, 1)), np.tile(CMD, (3, 1))):
+        with pytest.raises(ValueError, match=r"commands must have shape \(6,\) or \(2, 6\)"):
+            ac.step(bad)
+    ac.step(np.tile(CMD, (2, 1)))
+    assert ac.time == pytest.approx(0.01)
+
+
+def test_aircraft_take_the_wind_settings_for_their_batch_and_step():
+    given = Wind((6, 10, 0), "light", shear=True, seed=4, rate=20.0)
+    ac = Aircraft(PARAMS, batch=3, dt=0.005, wind=given)
+    w = ac.wind
+    assert (w.batch, w.dt) == (3, 0.005) and w.gust.shape == (3, 3)
+    np.testing.assert_array_equal(w.mean, [6, 10, 0])
+    assert (w.turbulence, w.shear, w.seed, w.rate) == ("light", True, 4, 20.0)
+    ac.reset(LANDING.state)
+    fly(ac, 0.5)
+    assert np.all(given.gust == 0.0) and given.batch is None  # the Wind passed in is untouched
+    assert np.all(w.gust != 0.0)
+    with pytest.raises(TypeError, match="wind must be a Wind"):
+        Aircraft(PARAMS, wind=(6, 10, 0))
+
+
+def test_reset_replays_the_same_flight():
+    ac = Aircraft(PARAMS, batch=2, wind=Wind((6, 10, 0), "moderate", seed=1), seed=1)
+    runs = []
+    for _ in range(2):
+        ac.reset(LANDING.state)
+        fly(ac, 1.0)
+        runs.append((ac.X.copy(), ac.measure()["q"].copy(), ac.time))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    assert runs[0][2] == runs[1][2]
+
+
+def test_sensors_unbatched_and_batched_draw_alike():
+    from aimc.uav.sensors import N_SIGNALS, S_GROUND_SPEED, SIGNALS, Sensors
+
+    assert SIGNALS[S_GROUND_SPEED] == "ground_speed" and N_SIGNALS == len(SIGNALS)
+    true = np.linspace(1.0, 2.0, N_SIGNALS)
+    one = Sensors(PARAMS, seed=7)
+    many = Sensors(PARAMS, seed=7, batch=2)
+    a = [one.measure(true) for _ in range(3)]
+    b = [many.measure(np.tile(true, (2, 1))) for _ in range(3)]
+    for x, y in zip(a, b, strict=True):
+        assert all(isinstance(v, float) for v in x.values())
+        assert all(x[k] == y[k][0] for k in SIGNALS)
+        assert x["q"] != y["q"][1]  # member 1 has its own noise
+    one.reset()
+    assert one.measure(true) == a[0]
+    with pytest.raises(ValueError, match=r"true must have shape \(14,\)"):
+        one.measure(np.tile(true, (2, 1)))
 
 
 def test_sensors_add_configured_noise_and_bias():

@@ -70,7 +70,7 @@ def test_linear_model_predicts_small_perturbations_of_the_nonlinear_model():
         z[[0, 1, 4, 7]] += delta
         ac = Aircraft(PARAMS.with_switches(gear=False), dt=0.005)
         ac.reset(full_state(z, POINT.ctrl))
-        cmd = np.array([POINT.elevator, 0.0, 0.0, POINT.throttle, 0.0])
+        cmd = np.array([POINT.elevator, 0.0, 0.0, POINT.throttle, 0.0, 0.0])
         x = []
         for _ in range(600):  # 3 s: the short period and the start of the phugoid
             ac.step(cmd)

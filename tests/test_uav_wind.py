@@ -11,12 +11,11 @@ from aimc.uav.wind import FT, KT, Wind, dryden_scales, shear_factor
 
 def sample(turbulence, h, V, dt, n, seed=1, members=1):
     """Gusts (n, members, 3) of independent members seeded seed, seed + 1, …"""
-    w = Wind(turbulence=turbulence, seed=seed, rate=1.0 / dt)
-    w.reset(members)
+    w = Wind(turbulence=turbulence, seed=seed, rate=1.0 / dt, batch=members, dt=dt)
     out = np.empty((n, members, 3))
     hh, vv = np.full(members, h), np.full(members, V)
     for k in range(n):
-        w.step(hh, vv, dt)
+        w.step(hh, vv)
         out[k] = w.gust
     return out
 
@@ -59,12 +58,43 @@ def test_variances_and_spectra_match_the_specification(turbulence):
 
 def test_turbulence_off_and_reproducible_per_member():
     assert np.all(sample("none", 50.0, 45.0, 0.04, 100) == 0.0)
-    w = Wind(turbulence="moderate", seed=10)
-    w.reset(4)
+    w = Wind(turbulence="moderate", seed=10, batch=4, dt=0.04)
     for _ in range(50):
-        w.step(np.full(4, 40.0), np.full(4, 45.0), 0.04)
+        w.step(np.full(4, 40.0), np.full(4, 45.0))
     alone = sample("moderate", 40.0, 45.0, 0.04, 50, seed=12)
     np.testing.assert_allclose(w.gust[2], alone[-1, 0], rtol=1e-12)
+
+
+def test_unbatched_wind_is_member_zero_and_reset_restarts_it():
+    batched = Wind((6.0, 10.0, 0.0), "moderate", shear=True, seed=4, batch=3, dt=0.02)
+    single = Wind((6.0, 10.0, 0.0), "moderate", shear=True, seed=4, dt=0.02)
+    assert single.ned.shape == single.gust.shape == (3,)
+    first = []
+    for k in range(60):
+        h = 30.0 - 0.4 * k
+        batched.step(np.full(3, h), np.full(3, 45.0))
+        single.step(h, 45.0)
+        np.testing.assert_array_equal(single.gust, batched.gust[0])
+        np.testing.assert_array_equal(single.ned, batched.ned[0])
+        first.append(single.gust.copy())
+    assert np.ptp(np.array(first), axis=0).min() > 0.0  # the gusts did change
+    single.reset()
+    np.testing.assert_array_equal(single.ned, [6.0, 10.0, 0.0])
+    np.testing.assert_array_equal(single.gust, 0.0)
+    for k in range(60):
+        single.step(30.0 - 0.4 * k, 45.0)
+        np.testing.assert_array_equal(single.gust, first[k])
+
+
+def test_turbulence_updates_at_its_rate_whatever_the_step():
+    # 25 Hz filters under a 100 Hz step: a new gust every fourth step, the same as at 25 Hz
+    fine = Wind(turbulence="light", seed=2, dt=0.01)
+    coarse = Wind(turbulence="light", seed=2, dt=0.04)
+    for k in range(40):
+        fine.step(50.0, 45.0)
+        if k % 4 == 0:
+            coarse.step(50.0, 45.0)
+        np.testing.assert_array_equal(fine.gust, coarse.gust)
 
 
 def test_shear_profile():
@@ -72,9 +102,8 @@ def test_shear_profile():
     assert f[0] == pytest.approx(1.0)
     assert f[1] == 0.0
     assert f[2] == pytest.approx(math.log(100 / FT / 0.15) / math.log(20 / 0.15))
-    w = Wind((6.0, 10.0, 0.0), shear=True)
-    w.reset(1)
-    w.step(np.array([20 * FT]), np.array([45.0]), 0.01)
+    w = Wind((6.0, 10.0, 0.0), shear=True, batch=1)
+    w.step(np.array([20 * FT]), np.array([45.0]))
     np.testing.assert_allclose(w.ned[0], [6.0, 10.0, 0.0])
 
 
@@ -83,3 +112,7 @@ def test_bad_wind_arguments():
         Wind(turbulence="hurricane")
     with pytest.raises(ValueError, match="mean must be a NED vector"):
         Wind(mean=(1.0, 2.0))
+    with pytest.raises(ValueError, match="batch"):
+        Wind(batch=0)
+    with pytest.raises(ValueError, match="dt must be > 0"):
+        Wind(dt=0.0)

@@ -105,11 +105,20 @@ from .params import (
 )
 
 G = 9.80665
-(X_PN, X_PE, X_PD, X_U, X_V, X_W, X_Q0, X_Q1, X_Q2, X_Q3, X_P, X_Q, X_R, X_DE, X_DA, X_DR,
- X_DT) = range(17)
+#: Columns of the state.
+(X_PN, X_PE, X_PD, X_U, X_V, X_W, X_Q0, X_Q1, X_Q2, X_Q3, X_P, X_Q, X_R, X_ELEVATOR, X_AILERON,
+ X_RUDDER, X_THROTTLE) = range(17)
 N_STATE = 17
-(C_DE, C_DA, C_DR, C_DT, C_BRAKE, C_STEER) = range(6)
+#: Columns of the commands: surfaces (rad), throttle (0–1), wheel brake (0–1), nose-wheel
+#: steering (rad).
+(C_ELEVATOR, C_AILERON, C_RUDDER, C_THROTTLE, C_BRAKE, C_NOSE_STEER) = range(6)
 N_CMD = 6
+#: Columns of :func:`observe_kernel`'s output: airspeed (m/s), weight on wheels (0/1), height of
+#: the lowest wheel above the runway (m), velocity relative to the air in body axes (m/s).
+(O_AIRSPEED, O_WOW, O_WHEEL_HEIGHT, O_U_AIR, O_V_AIR, O_W_AIR) = range(6)
+N_OBS = 6
+#: Contact points of the landing gear in the parameter vector: nose, left main, right main.
+N_GEAR = 3
 #: Below this airspeed (m/s) the aerodynamic angles are not defined and aerodynamics is off.
 MIN_AIRSPEED = 0.5
 
@@ -182,17 +191,13 @@ def _lag(cmd, pos, limit, rate, inv_tau):
     return min(max((target - pos) * inv_tau, -rate), rate)
 
 
-@kernel(fastmath=True)
-def integrate(X, C, W, Gust, P, h, stages, K):
-    """The model ẋ = f(x, command, wind, gust) for every aircraft, in one pass per aircraft.
-
-    ``stages = 1``: K[:, 0] = f(X) (X unchanged). ``stages = 4``: one classical RK4 step of
-    length h, in place, with the quaternion renormalised; the density is evaluated at the start
-    of the step and held (it changes by less than 1e-5 relative over 10 ms of a descent).
-    K (N, 5, 17) holds the stage derivatives and, in K[:, 4], the stage state; every stage of
-    an aircraft stays in cache.
-    """
-    N = X.shape[0]
+@njit(cache=True, inline="always")
+def _constants(P):
+    """What the model reads from the parameter vector, once per call of :func:`integrate`:
+    mass m and 1/m, wing area S, span b and chord c, the inertias Ixx, Iyy, Izz, Ixz, gravity
+    (m/s², 0 when switched off), the aerodynamics, thrust and gear switches, the stall blend's
+    c0, the inverse time constants of elevator, aileron, rudder and engine, the thrust per
+    density T0/ρ0, 1/V0, the wheels' slip speed squared and the nose-wheel steering limit."""
     m = P[P_MASS]
     inv_m = 1.0 / m
     S, b, c = P[P_S], P[P_B], P[P_C]
@@ -206,21 +211,194 @@ def integrate(X, C, W, Gust, P, h, stages, K):
     inv_vmax = 1.0 / P[P_VMAX]
     slip2 = P[P_SLIP] * P[P_SLIP]
     steer_limit = P[P_STEER]
-    for k in prange(N):
-        rho_k = density_fast(-X[k, X_PD])
+    return (m, inv_m, S, b, c, ixx, iyy, izz, ixz, gravity, aero_on, thrust_on, gear_on, c0,
+            inv_tau_e, inv_tau_a, inv_tau_r, inv_tau_t, thrust_k, inv_vmax, slip2, steer_limit)
+
+
+@njit(cache=True, inline="always")
+def _stage_state(X, K, k, s, h):
+    """K[k, 4] = the state at which RK4 stage s evaluates the model (X itself for s = 0)."""
+    if s == 0:
+        for j in range(N_STATE):
+            K[k, 4, j] = X[k, j]
+    else:
+        hs = (0.5 if s < 3 else 1.0) * h
+        for j in range(N_STATE):
+            K[k, 4, j] = X[k, j] + hs * K[k, s - 1, j]
+
+
+@njit(cache=True, inline="always")
+def _aerodynamics(P, S, b, c, c0, rho, ur, vr, wr, va, alpha, p, q, r, de, da, dr):
+    """Aerodynamic force (N) and moment (N m) in body axes (Beard & McLain §4.2) at density
+    rho, air-relative velocity (ur, vr, wr) of speed va ≥ :data:`MIN_AIRSPEED` and angle of
+    attack alpha, body rates p, q, r and surfaces δe, δa, δr.
+
+    The static terms use sin α and sin β: the linear derivatives for small angles, bounded in
+    the crosswinds and tailwinds of a roll-out at walking pace.
+    """
+    qbar = 0.5 * rho * va * va
+    hxz = math.sqrt(ur * ur + wr * wr)
+    inv_h = 1.0 / hxz if hxz > 0.0 else 0.0
+    ca, sa = (ur * inv_h, wr * inv_h) if hxz > 0.0 else (1.0, 0.0)
+    cl, cd = lift_drag(alpha, sa, ca, P, c0)
+    half_inv_va = 0.5 / va
+    cq = c * q * half_inv_va
+    bp = b * p * half_inv_va
+    br = b * r * half_inv_va
+    cx = -cd * ca + cl * sa
+    cxq = -P[P_CDQ] * ca + P[P_CLQ] * sa
+    cxde = -P[P_CDDE] * ca + P[P_CLDE] * sa
+    cz = -cd * sa - cl * ca
+    czq = -P[P_CDQ] * sa - P[P_CLQ] * ca
+    czde = -P[P_CDDE] * sa - P[P_CLDE] * ca
+    qs = qbar * S
+    sb = vr / va
+    fx = qs * (cx + cxq * cq + cxde * de)
+    fy = qs * (P[P_CY0] + P[P_CYB] * sb + P[P_CYP] * bp + P[P_CYR] * br + P[P_CYDA] * da
+               + P[P_CYDR] * dr)
+    fz = qs * (cz + czq * cq + czde * de)
+    mx = qs * b * (P[P_CLL0] + P[P_CLLB] * sb + P[P_CLLP] * bp + P[P_CLLR] * br
+                   + P[P_CLLDA] * da + P[P_CLLDR] * dr)
+    my = qs * c * (P[P_CM0] + P[P_CMA] * sa + P[P_CMQ] * cq + P[P_CMDE] * de)
+    mz = qs * b * (P[P_CN0] + P[P_CNB] * sb + P[P_CNP] * bp + P[P_CNR] * br + P[P_CNDA] * da
+                   + P[P_CNDR] * dr)
+    return fx, fy, fz, mx, my, mz
+
+
+@njit(cache=True, inline="always")
+def _wheel(P, C, k, i, rx, ry, rz, depth, R, u, v, w, p, q, r, cx_h, cy_h, steer_limit, slip2):
+    """Force (N) and moment (N m) in body axes of landing-gear leg i (0 the nose wheel, 1 and 2
+    the mains) at (rx, ry, rz) (m, body axes), ``depth`` > 0 (m) into the runway, for aircraft
+    k under commands C (brake, nose-wheel steering), rotation R (:func:`dcm`), velocity
+    (u, v, w), rates (p, q, r) and heading (cx_h, cy_h) on the ground."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    # contact velocity: body, then NED
+    vcx = u + q * rz - r * ry
+    vcy = v + r * rx - p * rz
+    vcz = w + p * ry - q * rx
+    vn = r00 * vcx + r01 * vcy + r02 * vcz
+    ve = r10 * vcx + r11 * vcy + r12 * vcz
+    vd = r20 * vcx + r21 * vcy + r22 * vcz
+    k_s, c_s = (P[P_KNOSE], P[P_CNOSE]) if i == 0 else (P[P_KMAIN], P[P_CMAIN])
+    fn = max(0.0, k_s * depth + c_s * vd)
+    wx, wy = cx_h, cy_h  # the wheel's rolling direction on the ground
+    if i == 0:
+        st = min(max(C[k, C_NOSE_STEER], -steer_limit), steer_limit)
+        cs, sn = math.cos(st), math.sin(st)
+        wx, wy = cs * cx_h - sn * cy_h, sn * cx_h + cs * cy_h
+    v_roll = vn * wx + ve * wy
+    v_side = -vn * wy + ve * wx
+    mu_x = P[P_MU_ROLL] + (P[P_MU_BRAKE] * C[k, C_BRAKE] if i > 0 else 0.0)
+    f_roll = -mu_x * fn * v_roll / math.sqrt(v_roll * v_roll + slip2)
+    f_side = -P[P_MU_SIDE] * fn * v_side / math.sqrt(v_side * v_side + slip2)
+    fnn = f_roll * wx - f_side * wy
+    fne = f_roll * wy + f_side * wx
+    fnd = -fn
+    gx = r00 * fnn + r10 * fne + r20 * fnd  # Rᵀ F_NED
+    gy = r01 * fnn + r11 * fne + r21 * fnd
+    gz = r02 * fnn + r12 * fne + r22 * fnd
+    return gx, gy, gz, ry * gz - rz * gy, rz * gx - rx * gz, rx * gy - ry * gx
+
+
+@njit(cache=True, inline="always")
+def _gear(P, C, k, pd, R, u, v, w, p, q, r, steer_limit, slip2, fx, fy, fz, mx, my, mz):
+    """(fx, fy, fz, mx, my, mz) plus the force and moment of every wheel on the ground
+    (:func:`_wheel`), the centre of gravity at depth pd (m, NED down)."""
+    r00, _, _, r10, _, _, r20, r21, r22 = R
+    hn = math.hypot(r00, r10)
+    cx_h, cy_h = (r00 / hn, r10 / hn) if hn > 0.0 else (1.0, 0.0)
+    for i in range(N_GEAR):
+        rx, ry, rz = P[P_GEAR + 3 * i], P[P_GEAR + 3 * i + 1], P[P_GEAR + 3 * i + 2]
+        depth = pd + r20 * rx + r21 * ry + r22 * rz
+        if depth <= 0.0:
+            continue
+        gx, gy, gz, lx, ly, lz = _wheel(P, C, k, i, rx, ry, rz, depth, R, u, v, w, p, q, r,
+                                        cx_h, cy_h, steer_limit, slip2)
+        fx += gx
+        fy += gy
+        fz += gz
+        mx += lx
+        my += ly
+        mz += lz
+    return fx, fy, fz, mx, my, mz
+
+
+@njit(cache=True, inline="always")
+def _rigid_body(K, k, s, P, u, v, w, q0, q1, q2, q3, p, q, r, R, F, M, inv_m, inertia):
+    """K[k, s, X_PN … X_R]: the rigid body's kinematics and dynamics, ṗ_NED = R v,
+    m(v̇ + ω × v) = F, q̇ = ½ q ⊗ (0, ω), I ω̇ + ω × Iω = M, under force F (N) and moment M
+    (N m) in body axes; ``inertia`` = (Ixx, Iyy, Izz, Ixz)."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    fx, fy, fz = F
+    mx, my, mz = M
+    ixx, iyy, izz, ixz = inertia
+    K[k, s, X_PN] = r00 * u + r01 * v + r02 * w
+    K[k, s, X_PE] = r10 * u + r11 * v + r12 * w
+    K[k, s, X_PD] = r20 * u + r21 * v + r22 * w
+    K[k, s, X_U] = r * v - q * w + fx * inv_m
+    K[k, s, X_V] = p * w - r * u + fy * inv_m
+    K[k, s, X_W] = q * u - p * v + fz * inv_m
+    K[k, s, X_Q0] = 0.5 * (-q1 * p - q2 * q - q3 * r)
+    K[k, s, X_Q1] = 0.5 * (q0 * p + q2 * r - q3 * q)
+    K[k, s, X_Q2] = 0.5 * (q0 * q - q1 * r + q3 * p)
+    K[k, s, X_Q3] = 0.5 * (q0 * r + q1 * q - q2 * p)
+    # I ω̇ = M − ω × I ω
+    hx = ixx * p - ixz * r
+    hy = iyy * q
+    hz = izz * r - ixz * p
+    ex = mx - (q * hz - r * hy)
+    ey = my - (r * hx - p * hz)
+    ez = mz - (p * hy - q * hx)
+    K[k, s, X_P] = P[P_IINV] * ex + P[P_IINV + 1] * ey + P[P_IINV + 2] * ez
+    K[k, s, X_Q] = P[P_IINV + 3] * ex + P[P_IINV + 4] * ey + P[P_IINV + 5] * ez
+    K[k, s, X_R] = P[P_IINV + 6] * ex + P[P_IINV + 7] * ey + P[P_IINV + 8] * ez
+
+
+@njit(cache=True, inline="always")
+def _surfaces(K, k, s, C, P, de, da, dr, thr, inv_tau_e, inv_tau_a, inv_tau_r, inv_tau_t):
+    """K[k, s, X_ELEVATOR … X_THROTTLE]: the surfaces and the engine following their commands
+    (:func:`_lag`; the throttle without rate limit)."""
+    K[k, s, X_ELEVATOR] = _lag(C[k, C_ELEVATOR], de, P[P_LIM], P[P_RATE], inv_tau_e)
+    K[k, s, X_AILERON] = _lag(C[k, C_AILERON], da, P[P_LIM + 1], P[P_RATE + 1], inv_tau_a)
+    K[k, s, X_RUDDER] = _lag(C[k, C_RUDDER], dr, P[P_LIM + 2], P[P_RATE + 2], inv_tau_r)
+    K[k, s, X_THROTTLE] = (min(max(C[k, C_THROTTLE], 0.0), 1.0) - thr) * inv_tau_t
+
+
+@njit(cache=True, inline="always")
+def _rk4_update(X, K, k, h):
+    """X[k] += h/6 (k1 + 2 k2 + 2 k3 + k4), then the quaternion renormalised."""
+    for j in range(N_STATE):
+        X[k, j] += h / 6.0 * (K[k, 0, j] + 2.0 * K[k, 1, j] + 2.0 * K[k, 2, j] + K[k, 3, j])
+    n = math.sqrt(X[k, X_Q0] ** 2 + X[k, X_Q1] ** 2 + X[k, X_Q2] ** 2 + X[k, X_Q3] ** 2)
+    for j in range(X_Q0, X_Q3 + 1):
+        X[k, j] /= n
+
+
+@kernel(fastmath=True)
+def integrate(X, C, W, Gust, P, h, stages, K):
+    """The model ẋ = f(x, command, wind, gust) for every aircraft, in one pass per aircraft.
+
+    ``stages = 1``: K[:, 0] = f(X) (X unchanged). ``stages = 4``: one classical RK4 step of
+    length h, in place, with the quaternion renormalised; the density is evaluated at the start
+    of the step and held (it changes by less than 1e-5 relative over 10 ms of a descent).
+    K (N, 5, 17) holds the stage derivatives and, in K[:, 4], the stage state; every stage of
+    an aircraft stays in cache. Each stage sums gravity, :func:`_aerodynamics`, thrust and
+    :func:`_gear` into the body-axis force and moment, then writes :func:`_rigid_body` and
+    :func:`_surfaces`; the helpers are compiled into this one loop.
+    """
+    (m, inv_m, S, b, c, ixx, iyy, izz, ixz, gravity, aero_on, thrust_on, gear_on, c0, inv_tau_e,
+     inv_tau_a, inv_tau_r, inv_tau_t, thrust_k, inv_vmax, slip2, steer_limit) = _constants(P)
+    for k in prange(X.shape[0]):
+        rho = density_fast(-X[k, X_PD])
         for s in range(stages):
-            if s == 0:
-                for j in range(N_STATE):
-                    K[k, 4, j] = X[k, j]
-            else:
-                hs = (0.5 if s < 3 else 1.0) * h
-                for j in range(N_STATE):
-                    K[k, 4, j] = X[k, j] + hs * K[k, s - 1, j]
+            _stage_state(X, K, k, s, h)
             u, v, w = K[k, 4, X_U], K[k, 4, X_V], K[k, 4, X_W]
             q0, q1, q2, q3 = K[k, 4, X_Q0], K[k, 4, X_Q1], K[k, 4, X_Q2], K[k, 4, X_Q3]
             p, q, r = K[k, 4, X_P], K[k, 4, X_Q], K[k, 4, X_R]
-            de, da, dr, dt = K[k, 4, X_DE], K[k, 4, X_DA], K[k, 4, X_DR], K[k, 4, X_DT]
+            de, da, dr = K[k, 4, X_ELEVATOR], K[k, 4, X_AILERON], K[k, 4, X_RUDDER]
+            thr = K[k, 4, X_THROTTLE]
             r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm(q0, q1, q2, q3)
+            R = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
             ur, vr, wr = air_velocity(u, v, w, r00, r01, r02, r10, r11, r12, r20, r21, r22,
                                       W[k, 0], W[k, 1], W[k, 2], Gust[k, 0], Gust[k, 1],
                                       Gust[k, 2])
@@ -232,106 +410,25 @@ def integrate(X, C, W, Gust, P, h, stages, K):
             my = 0.0
             mz = 0.0
             if aero_on > 0.0 and va >= MIN_AIRSPEED:
-                qbar = 0.5 * rho_k * va * va
-                hxz = math.sqrt(ur * ur + wr * wr)
-                inv_h = 1.0 / hxz if hxz > 0.0 else 0.0
-                ca, sa = (ur * inv_h, wr * inv_h) if hxz > 0.0 else (1.0, 0.0)
-                cl, cd = lift_drag(alpha, sa, ca, P, c0)
-                half_inv_va = 0.5 / va
-                cq = c * q * half_inv_va
-                bp = b * p * half_inv_va
-                br = b * r * half_inv_va
-                cx = -cd * ca + cl * sa
-                cxq = -P[P_CDQ] * ca + P[P_CLQ] * sa
-                cxde = -P[P_CDDE] * ca + P[P_CLDE] * sa
-                cz = -cd * sa - cl * ca
-                czq = -P[P_CDQ] * sa - P[P_CLQ] * ca
-                czde = -P[P_CDDE] * sa - P[P_CLDE] * ca
-                qs = qbar * S
-                fx += qs * (cx + cxq * cq + cxde * de)
-                fz += qs * (cz + czq * cq + czde * de)
-                # the static terms use sin α and sin β: the linear derivatives for small angles,
-                # bounded in the crosswinds and tailwinds of a roll-out at walking pace
-                sb = vr / va
-                fy += qs * (P[P_CY0] + P[P_CYB] * sb + P[P_CYP] * bp + P[P_CYR] * br
-                            + P[P_CYDA] * da + P[P_CYDR] * dr)
-                mx += qs * b * (P[P_CLL0] + P[P_CLLB] * sb + P[P_CLLP] * bp + P[P_CLLR] * br
-                                + P[P_CLLDA] * da + P[P_CLLDR] * dr)
-                my += qs * c * (P[P_CM0] + P[P_CMA] * sa + P[P_CMQ] * cq + P[P_CMDE] * de)
-                mz += qs * b * (P[P_CN0] + P[P_CNB] * sb + P[P_CNP] * bp + P[P_CNR] * br
-                                + P[P_CNDA] * da + P[P_CNDR] * dr)
-            if thrust_on > 0.0:
-                fx += dt * thrust_k * rho_k * max(0.0, 1.0 - ur * inv_vmax)
+                ax, ay, az, lx, ly, lz = _aerodynamics(P, S, b, c, c0, rho, ur, vr, wr, va,
+                                                       alpha, p, q, r, de, da, dr)
+                fx += ax
+                fy += ay
+                fz += az
+                mx += lx
+                my += ly
+                mz += lz
+            if thrust_on > 0.0:  # δT T0 (ρ/ρ0) max(0, 1 − u_air/V0) along body x
+                fx += thr * thrust_k * rho * max(0.0, 1.0 - ur * inv_vmax)
             if gear_on > 0.0:
-                pd = K[k, 4, X_PD]
-                hn = math.hypot(r00, r10)
-                cx_h, cy_h = (r00 / hn, r10 / hn) if hn > 0.0 else (1.0, 0.0)
-                for i in range(3):
-                    rx, ry, rz = P[P_GEAR + 3 * i], P[P_GEAR + 3 * i + 1], P[P_GEAR + 3 * i + 2]
-                    depth = pd + r20 * rx + r21 * ry + r22 * rz
-                    if depth <= 0.0:
-                        continue
-                    # contact velocity: body, then NED
-                    vcx = u + q * rz - r * ry
-                    vcy = v + r * rx - p * rz
-                    vcz = w + p * ry - q * rx
-                    vn = r00 * vcx + r01 * vcy + r02 * vcz
-                    ve = r10 * vcx + r11 * vcy + r12 * vcz
-                    vd = r20 * vcx + r21 * vcy + r22 * vcz
-                    k_s, c_s = (P[P_KNOSE], P[P_CNOSE]) if i == 0 else (P[P_KMAIN], P[P_CMAIN])
-                    fn = max(0.0, k_s * depth + c_s * vd)
-                    wx, wy = cx_h, cy_h  # the wheel's rolling direction on the ground
-                    if i == 0:
-                        st = min(max(C[k, C_STEER], -steer_limit), steer_limit)
-                        cs, sn = math.cos(st), math.sin(st)
-                        wx, wy = cs * cx_h - sn * cy_h, sn * cx_h + cs * cy_h
-                    v_roll = vn * wx + ve * wy
-                    v_side = -vn * wy + ve * wx
-                    mu_x = P[P_MU_ROLL] + (P[P_MU_BRAKE] * C[k, C_BRAKE] if i > 0 else 0.0)
-                    f_roll = -mu_x * fn * v_roll / math.sqrt(v_roll * v_roll + slip2)
-                    f_side = -P[P_MU_SIDE] * fn * v_side / math.sqrt(v_side * v_side + slip2)
-                    fnn = f_roll * wx - f_side * wy
-                    fne = f_roll * wy + f_side * wx
-                    fnd = -fn
-                    gx = r00 * fnn + r10 * fne + r20 * fnd  # Rᵀ F_NED
-                    gy = r01 * fnn + r11 * fne + r21 * fnd
-                    gz = r02 * fnn + r12 * fne + r22 * fnd
-                    fx += gx
-                    fy += gy
-                    fz += gz
-                    mx += ry * gz - rz * gy
-                    my += rz * gx - rx * gz
-                    mz += rx * gy - ry * gx
-            K[k, s, X_PN] = r00 * u + r01 * v + r02 * w
-            K[k, s, X_PE] = r10 * u + r11 * v + r12 * w
-            K[k, s, X_PD] = r20 * u + r21 * v + r22 * w
-            K[k, s, X_U] = r * v - q * w + fx * inv_m
-            K[k, s, X_V] = p * w - r * u + fy * inv_m
-            K[k, s, X_W] = q * u - p * v + fz * inv_m
-            K[k, s, X_Q0] = 0.5 * (-q1 * p - q2 * q - q3 * r)
-            K[k, s, X_Q1] = 0.5 * (q0 * p + q2 * r - q3 * q)
-            K[k, s, X_Q2] = 0.5 * (q0 * q - q1 * r + q3 * p)
-            K[k, s, X_Q3] = 0.5 * (q0 * r + q1 * q - q2 * p)
-            # I ω̇ = M − ω × I ω
-            hx = ixx * p - ixz * r
-            hy = iyy * q
-            hz = izz * r - ixz * p
-            ex = mx - (q * hz - r * hy)
-            ey = my - (r * hx - p * hz)
-            ez = mz - (p * hy - q * hx)
-            K[k, s, X_P] = P[P_IINV] * ex + P[P_IINV + 1] * ey + P[P_IINV + 2] * ez
-            K[k, s, X_Q] = P[P_IINV + 3] * ex + P[P_IINV + 4] * ey + P[P_IINV + 5] * ez
-            K[k, s, X_R] = P[P_IINV + 6] * ex + P[P_IINV + 7] * ey + P[P_IINV + 8] * ez
-            K[k, s, X_DE] = _lag(C[k, C_DE], de, P[P_LIM], P[P_RATE], inv_tau_e)
-            K[k, s, X_DA] = _lag(C[k, C_DA], da, P[P_LIM + 1], P[P_RATE + 1], inv_tau_a)
-            K[k, s, X_DR] = _lag(C[k, C_DR], dr, P[P_LIM + 2], P[P_RATE + 2], inv_tau_r)
-            K[k, s, X_DT] = (min(max(C[k, C_DT], 0.0), 1.0) - dt) * inv_tau_t
+                fx, fy, fz, mx, my, mz = _gear(P, C, k, K[k, 4, X_PD], R, u, v, w, p, q, r,
+                                               steer_limit, slip2, fx, fy, fz, mx, my, mz)
+            _rigid_body(K, k, s, P, u, v, w, q0, q1, q2, q3, p, q, r, R, (fx, fy, fz),
+                        (mx, my, mz), inv_m, (ixx, iyy, izz, ixz))
+            _surfaces(K, k, s, C, P, de, da, dr, thr, inv_tau_e, inv_tau_a, inv_tau_r,
+                      inv_tau_t)
         if stages == 4:
-            for j in range(N_STATE):
-                X[k, j] += h / 6.0 * (K[k, 0, j] + 2.0 * K[k, 1, j] + 2.0 * K[k, 2, j] + K[k, 3, j])
-            n = math.sqrt(X[k, X_Q0] ** 2 + X[k, X_Q1] ** 2 + X[k, X_Q2] ** 2 + X[k, X_Q3] ** 2)
-            for j in range(X_Q0, X_Q3 + 1):
-                X[k, j] /= n
+            _rk4_update(X, K, k, h)
 
 
 def derivatives(X, C, W, Gust, P) -> np.ndarray:
@@ -347,10 +444,10 @@ class RK4:
     """Classical fourth-order Runge–Kutta on the batch (:func:`integrate`), with the build
     chosen for the batch size."""
 
-    def __init__(self, N: int):
-        self.N = N
-        self._integrate = integrate.pick(N)
-        self._K = np.zeros((N, 5, N_STATE))
+    def __init__(self, batch: int):
+        self.batch = batch
+        self._integrate = integrate.pick(batch)
+        self._K = np.zeros((batch, 5, N_STATE))
 
     def step(self, X, C, W, Gust, P, h: float) -> None:
         """Advance every aircraft by h, in place."""
@@ -359,8 +456,9 @@ class RK4:
 
 @kernel
 def observe_kernel(X, W, Gust, P, out):
-    """Air data and ground contact for every aircraft: out[:, :] = [airspeed, weight-on-wheels
-    (0/1), height of the lowest wheel above ground (m), u, v, w relative to the air (m/s)]."""
+    """Air data and ground contact for every aircraft: out (N, N_OBS) = [airspeed, weight on
+    wheels (0/1), height of the lowest wheel above ground (m), u, v, w relative to the air
+    (m/s)], the columns ``O_*``."""
     for k in prange(X.shape[0]):
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm(X[k, X_Q0], X[k, X_Q1], X[k, X_Q2],
                                                           X[k, X_Q3])
@@ -368,16 +466,16 @@ def observe_kernel(X, W, Gust, P, out):
                                   r20, r21, r22, W[k, 0], W[k, 1], W[k, 2], Gust[k, 0],
                                   Gust[k, 1], Gust[k, 2])
         lowest = -1e300
-        for i in range(3):
+        for i in range(N_GEAR):
             depth = (X[k, X_PD] + r20 * P[P_GEAR + 3 * i] + r21 * P[P_GEAR + 3 * i + 1]
                      + r22 * P[P_GEAR + 3 * i + 2])
             lowest = max(lowest, depth)
-        out[k, 0] = math.sqrt(ur * ur + vr * vr + wr * wr)
-        out[k, 1] = 1.0 if lowest > 0.0 else 0.0
-        out[k, 2] = -lowest
-        out[k, 3] = ur
-        out[k, 4] = vr
-        out[k, 5] = wr
+        out[k, O_AIRSPEED] = math.sqrt(ur * ur + vr * vr + wr * wr)
+        out[k, O_WOW] = 1.0 if lowest > 0.0 else 0.0
+        out[k, O_WHEEL_HEIGHT] = -lowest
+        out[k, O_U_AIR] = ur
+        out[k, O_V_AIR] = vr
+        out[k, O_W_AIR] = wr
 
 
 def euler_to_quaternion(phi, theta, psi) -> np.ndarray:

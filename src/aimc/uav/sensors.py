@@ -16,7 +16,8 @@ import math
 import numpy as np
 from numba import njit, uint64
 
-from .dynamics import X_P, X_PD, X_PE, X_PN, X_Q, X_R, dcm
+from .. import _checks
+from .dynamics import X_P, X_PD, X_PE, X_PN, X_Q, X_Q0, X_Q1, X_Q2, X_Q3, X_R, X_U, X_V, X_W, dcm
 from .params import AircraftParams
 from .wind import normal
 
@@ -27,32 +28,51 @@ _KEY = {"q": "q", "phi": "attitude", "theta": "attitude", "psi": "attitude",
         "north": "position", "east": "position", "vn": "ground_speed", "ve": "ground_speed",
         "vd": "ground_speed", "p": "q", "r": "q"}
 _STREAM = uint64(0x5EED5)
+#: Column of each signal in :data:`SIGNALS` (and in :func:`true_signals`' output).
+S_Q = SIGNALS.index("q")
+S_PHI = SIGNALS.index("phi")
+S_THETA = SIGNALS.index("theta")
+S_PSI = SIGNALS.index("psi")
+S_AIRSPEED = SIGNALS.index("airspeed")
+S_GROUND_SPEED = SIGNALS.index("ground_speed")
+S_HEIGHT = SIGNALS.index("height")
+S_NORTH = SIGNALS.index("north")
+S_EAST = SIGNALS.index("east")
+S_VN = SIGNALS.index("vn")
+S_VE = SIGNALS.index("ve")
+S_VD = SIGNALS.index("vd")
+S_P = SIGNALS.index("p")
+S_R = SIGNALS.index("r")
+N_SIGNALS = len(SIGNALS)
 
 
 @njit(cache=True)
 def true_signals(X, airspeed, out):
-    """The noise-free signals of every aircraft, in the order of :data:`SIGNALS`."""
+    """The noise-free signals of every aircraft, in the order of :data:`SIGNALS`.
+
+    X (N, 17) states, airspeed (N,) in m/s; out (N, len(SIGNALS)) is written.
+    """
     for k in range(X.shape[0]):
-        q0, q1, q2, q3 = X[k, 6], X[k, 7], X[k, 8], X[k, 9]
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm(q0, q1, q2, q3)
-        u, v, w = X[k, 3], X[k, 4], X[k, 5]
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm(X[k, X_Q0], X[k, X_Q1], X[k, X_Q2],
+                                                          X[k, X_Q3])
+        u, v, w = X[k, X_U], X[k, X_V], X[k, X_W]
         vn = r00 * u + r01 * v + r02 * w
         ve = r10 * u + r11 * v + r12 * w
         vd = r20 * u + r21 * v + r22 * w
-        out[k, 0] = X[k, X_Q]
-        out[k, 1] = math.atan2(r21, r22)  # roll
-        out[k, 2] = math.asin(min(max(-r20, -1.0), 1.0))  # pitch
-        out[k, 3] = math.atan2(r10, r00)  # yaw
-        out[k, 4] = airspeed[k]
-        out[k, 5] = math.hypot(vn, ve)
-        out[k, 6] = -X[k, X_PD]
-        out[k, 7] = X[k, X_PN]
-        out[k, 8] = X[k, X_PE]
-        out[k, 9] = vn
-        out[k, 10] = ve
-        out[k, 11] = vd
-        out[k, 12] = X[k, X_P]
-        out[k, 13] = X[k, X_R]
+        out[k, S_Q] = X[k, X_Q]
+        out[k, S_PHI] = math.atan2(r21, r22)  # roll
+        out[k, S_THETA] = math.asin(min(max(-r20, -1.0), 1.0))  # pitch
+        out[k, S_PSI] = math.atan2(r10, r00)  # yaw
+        out[k, S_AIRSPEED] = airspeed[k]
+        out[k, S_GROUND_SPEED] = math.hypot(vn, ve)
+        out[k, S_HEIGHT] = -X[k, X_PD]
+        out[k, S_NORTH] = X[k, X_PN]
+        out[k, S_EAST] = X[k, X_PE]
+        out[k, S_VN] = vn
+        out[k, S_VE] = ve
+        out[k, S_VD] = vd
+        out[k, S_P] = X[k, X_P]
+        out[k, S_R] = X[k, X_R]
 
 
 @njit(cache=True)
@@ -63,27 +83,50 @@ def _noise(seeds, step, n_signals, out):
 
 
 class Sensors:
-    """Noisy, biased measurements; ``measure(X, airspeed)`` returns a dict of (N,) arrays."""
+    """Noisy, biased measurements of the signals :data:`SIGNALS`.
 
-    def __init__(self, params: AircraftParams, seed: int = 0, enabled: bool = True):
+    Parameters
+    ----------
+    params : AircraftParams
+        Noise levels and biases come from its ``[sensors]`` section.
+    seed : int, default 0
+        Member i draws its noise with seed ``seed + i``.
+    enabled : bool, default True
+        False: exact measurements (no noise, no bias).
+    batch : int or None, default None
+        Number of members. ``None``: one member with unbatched shapes — :meth:`measure` takes
+        the true signals as (len(SIGNALS),) and returns floats; an int N: (N, len(SIGNALS)) in,
+        (N,) arrays out.
+    """
+
+    def __init__(self, params: AircraftParams, seed: int = 0, enabled: bool = True, *,
+                 batch: int | None = None):
         s = params["sensors"]
         self.noise = np.array([s[f"{_KEY[n]}_noise"] for n in SIGNALS]) * float(enabled)
         self.bias = np.array([s[f"{_KEY[n]}_bias"] for n in SIGNALS]) * float(enabled)
-        self.seed = seed
-        self.reset(1)
+        self.seed = _checks.integer("seed", seed, minimum=0)
+        self.batch = None if batch is None else _checks.integer("batch", batch, minimum=1)
+        n = 1 if self.batch is None else self.batch
+        self._seeds = (self.seed + np.arange(n)).astype(np.uint64)
+        self._buf = np.zeros((n, N_SIGNALS))
+        self.reset()
 
-    def reset(self, N: int) -> None:
-        """Restart the noise streams for N members."""
-        self._seeds = (self.seed + np.arange(N)).astype(np.uint64)
+    def reset(self) -> None:
+        """Restart the noise streams."""
         self._step = 0
-        self._buf = np.zeros((N, len(SIGNALS)))
 
     def measure(self, true: np.ndarray) -> dict[str, np.ndarray]:
-        """One sample of every signal from the true values (:func:`true_signals`)."""
+        """One sample of every signal from the true values (:func:`true_signals`): a dict from
+        the names of :data:`SIGNALS` to (N,) arrays (floats when ``batch`` is None)."""
+        shape = (N_SIGNALS,) if self.batch is None else (self.batch, N_SIGNALS)
+        if np.shape(true) != shape:
+            raise ValueError(f"true must have shape {shape}; got {np.shape(true)}")
         values = true
         if np.any(self.noise):
-            _noise(self._seeds, self._step, len(SIGNALS), self._buf)
-            values = values + self._buf * self.noise
+            _noise(self._seeds, self._step, N_SIGNALS, self._buf)
+            values = values + (self._buf[0] if self.batch is None else self._buf) * self.noise
         self._step += 1
         values = values + self.bias
+        if self.batch is None:
+            return {name: float(values[j]) for j, name in enumerate(SIGNALS)}
         return {name: values[:, j] for j, name in enumerate(SIGNALS)}

@@ -27,17 +27,21 @@ from scipy import optimize
 from .. import _checks
 from .atmosphere import density
 from .dynamics import (
+    C_AILERON,
+    C_ELEVATOR,
+    C_RUDDER,
+    C_THROTTLE,
     N_CMD,
     N_STATE,
-    X_DA,
-    X_DE,
-    X_DR,
-    X_DT,
+    X_AILERON,
+    X_ELEVATOR,
     X_P,
     X_PD,
     X_Q,
     X_Q0,
     X_R,
+    X_RUDDER,
+    X_THROTTLE,
     X_U,
     X_V,
     X_W,
@@ -65,13 +69,13 @@ def full_state(z, ctrl) -> np.ndarray:
     X[X_W] = V * math.sin(a) * math.cos(b)
     X[X_Q0: X_Q0 + 4] = euler_to_quaternion(phi, theta, psi)
     X[X_P], X[X_Q], X[X_R] = p, q, r
-    X[X_DE], X[X_DA], X[X_DR], X[X_DT] = ctrl
+    X[X_ELEVATOR], X[X_AILERON], X[X_RUDDER], X[X_THROTTLE] = ctrl
     return X
 
 
 def _commands(ctrl) -> np.ndarray:
     C = np.zeros((1, N_CMD))
-    C[0, :4] = ctrl
+    C[0, [C_ELEVATOR, C_AILERON, C_RUDDER, C_THROTTLE]] = ctrl
     return C
 
 

@@ -146,10 +146,23 @@ class Wind:
     rate : float, default 25.0
         Update rate of the turbulence filters (Hz); a step shorter than 1/rate updates them
         every ``round(1/(rate dt))`` steps.
+    batch : int or None, default None
+        Number of members. ``None``: one member with unbatched shapes — ``ned`` and ``gust``
+        of shape (3,), ``step`` with scalar height and airspeed; an int N: (N, 3) and (N,).
+    dt : float, default 0.01
+        Time between calls of :meth:`step` (s).
+
+    Attributes
+    ----------
+    ned : ndarray, (3,) or (N, 3)
+        The mean wind at each member's height (m/s, NED).
+    gust : ndarray, (3,) or (N, 3)
+        The turbulence in body axes (m/s), held between filter updates.
     """
 
     def __init__(self, mean=(0.0, 0.0, 0.0), turbulence: str = "none", shear: bool = False,
-                 seed: int = 0, rate: float = 25.0):
+                 seed: int = 0, rate: float = 25.0, *, batch: int | None = None,
+                 dt: float = 0.01):
         self.mean = _checks.finite_array("mean", mean, ndim=1)
         if self.mean.shape != (3,):
             raise ValueError(f"mean must be a NED vector of 3 numbers; got {self.mean.shape}")
@@ -158,25 +171,49 @@ class Wind:
         self.shear = bool(shear)
         self.seed = _checks.integer("seed", seed, minimum=0)
         self.rate = _checks.positive("rate", rate)
-        self.reset(1)
+        self.batch = None if batch is None else _checks.integer("batch", batch, minimum=1)
+        self.dt = _checks.positive("dt", dt)
+        n = 1 if self.batch is None else self.batch
+        self._every = max(1, round(1.0 / (self.rate * self.dt)))
+        self._S = np.zeros((n, 5))
+        self._seeds = (self.seed + np.arange(n)).astype(np.uint64)
+        self._ned = np.zeros((n, 3))
+        self._gust = np.zeros((n, 3))
+        self._kernel = dryden_kernel.pick(n)
+        self.ned = self._ned if self.batch is not None else self._ned[0]
+        self.gust = self._gust if self.batch is not None else self._gust[0]
+        self.reset()
 
-    def reset(self, N: int) -> None:
-        """Zero filter states for N members."""
-        self._S = np.zeros((N, 5))
-        self._seeds = (self.seed + np.arange(N)).astype(np.uint64)
+    def for_batch(self, batch: int | None, dt: float) -> Wind:
+        """A new Wind of the same mean, turbulence, shear, seed and rate for ``batch`` members
+        stepped every ``dt`` (s)."""
+        return Wind(self.mean, self.turbulence, self.shear, self.seed, self.rate, batch=batch,
+                    dt=dt)
+
+    def reset(self) -> None:
+        """Zero the filter states and restart the noise streams; ``ned`` back to the mean."""
+        self._S[:] = 0.0
         self._step = 0
         self._calls = 0
-        self.ned = np.broadcast_to(self.mean, (N, 3)).copy()
-        self.gust = np.zeros((N, 3))
-        self._kernel = dryden_kernel.pick(N)
+        self._ned[:] = self.mean
+        self._gust[:] = 0.0
 
-    def step(self, height: np.ndarray, airspeed: np.ndarray, dt: float) -> None:
-        """Advance by dt and update ``ned`` (N, 3) and, when due, ``gust`` (N, 3)."""
+    def step(self, height, airspeed) -> None:
+        """Advance by dt and update ``ned`` and, when due, ``gust``.
+
+        Parameters
+        ----------
+        height, airspeed : float or ndarray (N,)
+            Height above the runway (m) and airspeed (m/s) of each member, which set the Dryden
+            scales (scalars when ``batch`` is None).
+        """
+        if self.batch is None:
+            height = np.reshape(np.asarray(height, dtype=float), (1,))
+            airspeed = np.reshape(np.asarray(airspeed, dtype=float), (1,))
         if self.shear:
-            self.ned[:] = self.mean * shear_factor(height)[:, None]
-        every = max(1, round(1.0 / (self.rate * dt)))
-        if self.w20 > 0.0 and self._calls % every == 0:
+            self._ned[:] = self.mean * shear_factor(height)[:, None]
+        if self.w20 > 0.0 and self._calls % self._every == 0:
             self._kernel(self._S, np.ascontiguousarray(height), np.ascontiguousarray(airspeed),
-                         self._seeds, self._step, every * dt, self.w20, self.gust)
+                         self._seeds, self._step, self._every * self.dt, self.w20, self._gust)
             self._step += 1
         self._calls += 1
