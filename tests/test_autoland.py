@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from aimc.autoland import StandardTrack, design_autopilot, fly
-from aimc.autoland.landing import touchdown_metrics
+from aimc.autoland import Autopilot, StandardTrack, design_autopilot, fly
+from aimc.autoland.landing import START_BEFORE_ARRIVAL, touchdown_metrics
 from aimc.uav import linearize, load_params, trim
-from aimc.uav.dynamics import N_STATE, X_PD, X_PE, X_PN, X_U, X_V, X_W
+from aimc.uav.dynamics import N_CMD, N_STATE, X_PD, X_PE, X_PN, X_U, X_V, X_W
 
 PARAMS = load_params()
 WINDS = {"calm": (0.0, 0.0, 0.0), "windward": (6.0, 10.0, 0.0), "headwind": (-6.0, -10.0, 0.0)}
@@ -89,6 +89,71 @@ def test_yaw_damper_raises_dutch_roll_damping(design):
     closed = AL + design.yaw_damper * np.outer(BL[:, 1], [0.0, 0.0, 1.0, 0.0])
     assert zeta(AL) < 0.4
     assert zeta(closed) > 0.45
+
+
+# ---- a track of its own: everything from the track, nothing from Table 2 ---------------------
+
+SLOW = StandardTrack(arrival_height=80.0, steep_sink=1.6, shallow_height=12.0, shallow_sink=0.4,
+                     ground_speed=40.0)
+
+
+@pytest.fixture(scope="module")
+def slow_design():
+    return design_autopilot(PARAMS, track=SLOW)
+
+
+def test_design_trims_the_landing_condition_of_its_track(slow_design, design):
+    land = slow_design.landing
+    # still air: the airspeed is the track's ground speed, the path its steep descent
+    assert land.airspeed == 40.0
+    assert land.airspeed * math.sin(-land.gamma) == pytest.approx(SLOW.steep_sink, rel=1e-12)
+    assert math.tan(-land.gamma) == pytest.approx(SLOW.steep_slope, rel=1e-3)
+    assert land.residual < 1e-6
+    # the loops designed from it: course kp = ωc V/g, cross-track kp = ωc/V (by hand, at 40 m/s)
+    assert slow_design.course.kp == pytest.approx(0.5 * 40.0 / 9.80665)
+    assert slow_design.track.kp == pytest.approx(0.2 / 40.0)
+    # the outer loops are tuned on the 40 m/s model, not on Table 2's 45 m/s one
+    assert slow_design.pitch.ku != pytest.approx(design.pitch.ku, rel=1e-3)
+
+
+def test_autopilot_feed_forward_is_trimmed_on_its_track(slow_design):
+    ap = Autopilot(slow_design, PARAMS, "aimc", SLOW)
+    level = trim(PARAMS, 40.0, 0.0, 80.0)
+    steep = trim(PARAMS, 40.0, -math.asin(1.6 / 40.0), 50.0)
+    shallow = trim(PARAMS, 40.0, -math.atan(0.4 / 40.0), 8.0)  # two thirds up its 12 m
+    assert ap.theta_ff["level"] == pytest.approx(level.theta, abs=1e-9)
+    assert ap.theta_ff["steep"] == pytest.approx(steep.theta, abs=1e-9)
+    assert ap.theta_ff["shallow"] == pytest.approx(shallow.theta, abs=1e-9)
+    assert (ap.elevator_ff, ap.throttle_ff) == pytest.approx((steep.elevator, steep.throttle),
+                                                             abs=1e-9)
+    # slower flight needs more angle of attack: level pitch well above 45 m/s's
+    assert ap.theta_ff["level"] > trim(PARAMS, 45.0, 0.0, 100.0).theta + math.radians(1.0)
+    with pytest.raises(ValueError, match="design is for a landing at 45 m/s"):
+        Autopilot(design_autopilot(PARAMS), PARAMS, "aimc", SLOW)
+
+
+def test_autopilot_has_its_batch_from_construction(slow_design):
+    ap = Autopilot(slow_design, PARAMS, "imc", SLOW, batch=3)
+    assert ap.commands.shape == (3, N_CMD)
+    ap.reset()
+    assert ap.commands.shape == (3, N_CMD) and not ap.on_ground.any()
+    with pytest.raises(ValueError, match="batch"):
+        Autopilot(slow_design, PARAMS, "imc", SLOW, batch=0)
+
+
+def test_landing_on_a_40_m_s_track():
+    # no design given: fly designs for its track (a 45 m/s design would be refused)
+    m = fly("aimc", track=SLOW, record=False).metrics[0]
+    assert m["touched_down"] and m["stopped"] and not m["bounced"]
+    assert abs(m["x"]) <= 5.0 and abs(m["y"]) <= 1.0  # at the aim point
+    assert m["ground_speed"] == pytest.approx(40.0, abs=0.5)
+    # still air: the air moves with the ground (the sink adds 0.4²/80 m/s)
+    assert m["airspeed"] == pytest.approx(math.hypot(m["ground_speed"], m["sink_rate"]),
+                                          abs=0.05)
+    assert m["sink_rate"] == pytest.approx(SLOW.shallow_sink, abs=0.15)
+    # 300 m of level flight before the arrival point, then the track, all at 40 m/s
+    distance = m["x"] - (SLOW.arrival - START_BEFORE_ARRIVAL)
+    assert m["time"] == pytest.approx(distance / 40.0, rel=0.01)
 
 
 # ---- touchdown metrics -----------------------------------------------------------------------
@@ -231,7 +296,7 @@ def test_pid_baseline_lands_too(design):
     assert "model_gain" not in m
 
 
-def test_turbulence_monte_carlo_rows():
+def test_turbulence_monte_carlo_rows(design):
     from aimc.experiments import table3
 
     rows, points = table3.monte_carlo(n=2, turbulence="light", seed=5)
@@ -241,8 +306,24 @@ def test_turbulence_monte_carlo_rows():
         adaptive = r["method"].startswith("AIMC")
         assert np.isfinite(r["model gain at 1/λ"]) == adaptive
         assert np.isfinite(r["λ at touchdown (s)"]) == adaptive
-        assert r["mean sink (m/s)"] <= r["max sink (m/s)"]
+        # touching down, not hard (6 ft/s, 14 CFR 25.473)
+        assert 0.0 < r["mean sink (m/s)"] and r["max sink (m/s)"] < 1.83
     assert set(points) == {(c, w) for c in ("imc", "aimc") for w in WINDS}
+    # a cell per variant recomputed from its own landings, the same seeds
+    cells = {(r["method"], r["wind"]): r for r in rows}
+    for label, ctrl, options, wind in (("IMC", "imc", None, "calm"),
+                                       ("AIMC", "aimc", None, "windward"),
+                                       ("AIMC without MRAC", "aimc", {"mrac": False},
+                                        "headwind")):
+        ms = fly(ctrl, WINDS[wind], "light", seed=5, batch=2, design=design, record=False,
+                 aimc_options=options).metrics
+        sink = [m["sink_rate"] for m in ms]
+        r = cells[label, wind]
+        assert r["mean sink (m/s)"] == pytest.approx(np.mean(sink), rel=1e-12)
+        assert r["max sink (m/s)"] == pytest.approx(max(sink), rel=1e-12)
+        assert r["bounced %"] == pytest.approx(50.0 * sum(m["bounced"] for m in ms))
+        assert r["mean abs x (m)"] == pytest.approx(np.mean([abs(m["x"]) for m in ms]),
+                                                    rel=1e-12)
 
 
 def test_elevator_scaling_changes_only_the_surface_derivatives():

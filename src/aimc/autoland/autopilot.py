@@ -5,7 +5,7 @@ Longitudinal, in the air::
     height error (track − main-wheel height) ─PID→ θ_cmd = θ_ff + …
     θ_cmd − θ ─PID→ q_cmd
     q_cmd, q ─[IMC | AIMC | PID]→ u,   δe = δe_ff − u          (Gm = −q/δe, eq. 35)
-    45 m/s − ground speed ─PI→ δT = δT_ff + …
+    track ground speed − ground speed ─PI→ δT = δT_ff + …
 
 Lateral, in the air: cross-track error ─P→ course command; course error ─PI→ bank command;
 bank error ─PID→ aileron; rudder: yaw damper on washed-out yaw rate.
@@ -22,9 +22,12 @@ On the ground (from the first weight-on-wheels): throttle idle, the pitch comman
 on after 1 s, ailerons hold the wings level, and the nose wheel and the rudder steer the heading
 toward the centreline.
 
-The feed-forward terms θ_ff, δe_ff and δT_ff come from the trim of the designed landing
-condition (still air); the integrators absorb what the wind changes. Every loop runs at the
-design's control period on (N,) arrays.
+The feed-forward terms come from still-air trims at the track's ground speed (as airspeed):
+δe_ff, δT_ff and the steep segment's θ_ff from the design's landing condition (the track's steep
+descent, :func:`~aimc.autoland.loop_design.landing_condition`), the level segment's θ_ff from
+level flight at the arrival height, the shallow segment's from its slope two thirds of the way
+up it (:func:`pitch_feed_forward`); the integrators absorb what the wind changes. Every loop
+runs at the design's control period on (N,) arrays.
 """
 
 from __future__ import annotations
@@ -36,10 +39,18 @@ import numpy as np
 from .. import _checks
 from ..controllers import AIMC, IMC, PID
 from ..design.pid_rules import PIDGains
-from ..uav.dynamics import N_CMD
+from ..uav.dynamics import (
+    C_AILERON,
+    C_BRAKE,
+    C_ELEVATOR,
+    C_NOSE_STEER,
+    C_RUDDER,
+    C_THROTTLE,
+    N_CMD,
+)
 from ..uav.params import AircraftParams
 from ..uav.trim import trim
-from .loop_design import AutopilotDesign
+from .loop_design import AutopilotDesign, landing_condition
 from .track import StandardTrack
 
 INNER = ("imc", "aimc", "pid")
@@ -61,6 +72,10 @@ THETA_GROUND = math.radians(-1.0)  # pitch command on the ground: nose wheel pre
 BRAKE_DELAY = 1.0  # s
 ELEVATOR_RELEASE = 0.5  # s after the derotation
 NOSE_STEER_GAIN = 1.0  # nose-wheel angle per heading error
+#: Where on the shallow segment its pitch feed-forward is trimmed, as a fraction of the
+#: segment's height (10 m on Table 2's track). The air's density changes by 0.15 % over the
+#: segment, which moves the trim pitch by well under 0.01°: any height on it would do.
+SHALLOW_TRIM_FRACTION = 2.0 / 3.0
 
 
 def _limit(x, lo, hi):
@@ -77,6 +92,21 @@ def _pi(g):
     return PIDGains(g.kp, g.ti)
 
 
+def pitch_feed_forward(params: AircraftParams, track: StandardTrack,
+                       design: AutopilotDesign) -> dict[str, float]:
+    """θ_ff (rad) for each segment of ``track``: still-air trims at its ground speed (as
+    airspeed) — level flight at the arrival height, the steep descent of the design's landing
+    condition, and the shallow slope (tan γ = −shallow_slope) at
+    :data:`SHALLOW_TRIM_FRACTION` of the shallow segment's height."""
+    v = track.ground_speed
+    return {
+        "level": trim(params, v, 0.0, track.arrival_height).theta,
+        "steep": design.landing.theta,
+        "shallow": trim(params, v, -math.atan(track.shallow_slope),
+                        SHALLOW_TRIM_FRACTION * track.shallow_height).theta,
+    }
+
+
 class Autopilot:
     """Guidance and control for N aircraft flying the standard track.
 
@@ -89,27 +119,44 @@ class Autopilot:
     inner : {"imc", "aimc", "pid"}
         The pitch-rate controller.
     track : StandardTrack, optional
+        Default: Table 2's. The design must be for its landing condition
+        (``design_autopilot(params, track=track)``), else ``ValueError``.
     aimc_options : dict, optional
         Extra options for :class:`~aimc.AIMC` (default: adaptive λ and MRAC compensation on,
         as in the paper, forgetting 0.995, the estimator's data band-passed to 1–25 rad/s).
+    batch : int, default 1
+        Number of aircraft: measurements and commands have a leading axis of this length.
+
+    Attributes
+    ----------
+    elevator_ff, throttle_ff : float
+        The feed-forward elevator (rad) and throttle (0–1) of the design's landing condition.
+    theta_ff : dict
+        The pitch feed-forward (rad) per segment, ``"level"``, ``"steep"``, ``"shallow"``
+        (:func:`pitch_feed_forward`).
     """
 
     def __init__(self, design: AutopilotDesign, params: AircraftParams, inner: str = "aimc",
-                 track: StandardTrack | None = None, aimc_options: dict | None = None):
+                 track: StandardTrack | None = None, aimc_options: dict | None = None, *,
+                 batch: int = 1):
         self.design = design
         self.inner_kind = _checks.choice("inner", inner, INNER)
         self.track = track or StandardTrack()
+        self.batch = _checks.integer("batch", batch, minimum=1)
+        land = design.landing
+        want = landing_condition(self.track)
+        if (land.airspeed, land.gamma) != (want["airspeed"], want["gamma"]):
+            raise ValueError(
+                f"design is for a landing at {land.airspeed:g} m/s, γ = "
+                f"{math.degrees(land.gamma):.3f}°, but the track flies {want['airspeed']:g} m/s, "
+                f"γ = {math.degrees(want['gamma']):.3f}°: design it with "
+                f"design_autopilot(params, track=track)")
         dt = self.dt = design.dt
         lim = math.radians(params["surfaces"]["elevator_limit_deg"])
-        land = design.landing
-        self.de_ff, self.dt_ff = land.elevator, land.throttle
-        # θ_ff for each track segment: the trim pitch at 45 m/s in still air
-        self.theta_ff = {
-            "level": trim(params, 45.0, 0.0, 100.0).theta,
-            "steep": land.theta,
-            "shallow": trim(params, 45.0, -math.atan(self.track.shallow_slope), 10.0).theta,
-        }
-        u_limits = (self.de_ff - lim, self.de_ff + lim)  # u = δe_ff − δe within the surface
+        self.elevator_ff, self.throttle_ff = land.elevator, land.throttle
+        self.theta_ff = pitch_feed_forward(params, self.track, design)
+        # u = δe_ff − δe within the surface
+        u_limits = (self.elevator_ff - lim, self.elevator_ff + lim)
         if self.inner_kind == "imc":
             self.inner = IMC(design.arx_nominal, design.lam_q, dt, limits=u_limits)
         elif self.inner_kind == "aimc":
@@ -127,7 +174,7 @@ class Autopilot:
                                                           THETA_LIMITS[1]))
         self.k_pitch_rate = design.pitch.kp * design.pitch.td
         self.k_sink = design.height.kp * design.height.td
-        self.speed = PID(design.speed, dt, limits=(-self.dt_ff, 1.0 - self.dt_ff))
+        self.speed = PID(design.speed, dt, limits=(-self.throttle_ff, 1.0 - self.throttle_ff))
         ail = math.radians(params["surfaces"]["aileron_limit_deg"])
         self.roll = PID(design.roll, dt, limits=(-ail, ail))
         self.course = PID(design.course, dt, limits=(-BANK_MAX, BANK_MAX))
@@ -137,11 +184,11 @@ class Autopilot:
         gear = params["gear"]
         self.main_x = 0.5 * (gear["left_main"][0] + gear["right_main"][0])
         self.main_z = 0.5 * (gear["left_main"][2] + gear["right_main"][2])
-        self._N = None
+        self.reset()
 
-    def reset(self, N: int) -> None:
-        """Zero every loop for N aircraft."""
-        self._N = N
+    def reset(self) -> None:
+        """Zero every loop and forget the touchdown."""
+        N = self.batch
         for c in (self.inner, self.pitch, self.height, self.speed, self.roll, self.course,
                   self.cross):
             c.reset()
@@ -159,9 +206,9 @@ class Autopilot:
         """Bumpless start of the loops whose derivatives act on measurements."""
         self.height.prime(self.track.height(m["north"]), self.wheel_height(m))
         self.pitch.prime(m["theta"], m["theta"])
-        self.speed.prime(np.full(self._N, self.track.ground_speed), m["ground_speed"])
-        self.roll.prime(np.zeros(self._N), m["phi"])
-        self.cross.prime(np.zeros(self._N), m["east"])
+        self.speed.prime(np.full(self.batch, self.track.ground_speed), m["ground_speed"])
+        self.roll.prime(np.zeros(self.batch), m["phi"])
+        self.cross.prime(np.zeros(self.batch), m["east"])
         self._primed = True
 
     def wheel_height(self, m: dict) -> np.ndarray:
@@ -172,7 +219,7 @@ class Autopilot:
     def step(self, m: dict, wow: np.ndarray) -> np.ndarray:
         """One control period: measurements (:mod:`aimc.uav.sensors`) and weight-on-wheels in,
         commands (N, 6) out."""
-        N, dt = self._N, self.dt
+        N, dt = self.batch, self.dt
         if not self._primed:
             self._prime(m)
         newly = wow & ~self.on_ground
@@ -199,10 +246,10 @@ class Autopilot:
         # once the nose is down the elevator goes neutral: at roll-out speeds it has no
         # authority left and the pitch loops would only wind up
         elevator = np.where(self.t_ground > GROUND_PITCH_RAMP + ELEVATOR_RELEASE, 0.0,
-                            self.de_ff - u)
+                            self.elevator_ff - u)
         v_meas = np.where(air, m["ground_speed"], self.track.ground_speed)
-        thr = self.dt_ff + self.speed._advance(np.full(N, self.track.ground_speed),
-                                               np.ascontiguousarray(v_meas))
+        thr = self.throttle_ff + self.speed._advance(np.full(N, self.track.ground_speed),
+                                                     np.ascontiguousarray(v_meas))
         throttle = np.where(air, thr, 0.0)
         brake = np.where(self.t_ground > BRAKE_DELAY, 1.0, 0.0)
         # ---- lateral ---------------------------------------------------------------------
@@ -224,6 +271,10 @@ class Autopilot:
         nose = np.where(air, 0.0, _limit(NOSE_STEER_GAIN * heading_err, -self.steer_limit,
                                           self.steer_limit))
         c = self.commands
-        c[:, 0], c[:, 1], c[:, 2], c[:, 3], c[:, 4], c[:, 5] = (elevator, aileron, rudder,
-                                                                throttle, brake, nose)
+        c[:, C_ELEVATOR] = elevator
+        c[:, C_AILERON] = aileron
+        c[:, C_RUDDER] = rudder
+        c[:, C_THROTTLE] = throttle
+        c[:, C_BRAKE] = brake
+        c[:, C_NOSE_STEER] = nose
         return c

@@ -29,8 +29,22 @@ import numpy as np
 
 from .. import _checks
 from ..uav.aircraft import Aircraft
-from ..uav.dynamics import X_PD, X_PE, X_PN, X_Q, X_U, X_W, quaternion_to_euler, rotation_matrices
+from ..uav.dynamics import (
+    C_ELEVATOR,
+    C_THROTTLE,
+    X_PD,
+    X_PE,
+    X_PN,
+    X_Q,
+    X_Q0,
+    X_Q3,
+    X_U,
+    X_W,
+    quaternion_to_euler,
+    rotation_matrices,
+)
 from ..uav.params import AircraftParams, load_params
+from ..uav.sensors import S_GROUND_SPEED, S_PHI, S_PSI, S_THETA, S_VD
 from ..uav.trim import trim
 from ..uav.wind import Wind
 from .autopilot import INNER, Autopilot
@@ -67,10 +81,11 @@ def initial_state(params: AircraftParams, wind, track: StandardTrack) -> np.ndar
     heading = math.atan2(air[1], air[0])
     point = trim(params, va, 0.0, track.arrival_height)
     X = point.state.copy()
+    quat = slice(X_Q0, X_Q3 + 1)
     c, s = math.cos(heading / 2), math.sin(heading / 2)
-    q0, q1, q2, q3 = X[6:10]
-    X[6:10] = [c * q0 - s * q3, c * q1 - s * q2, c * q2 + s * q1, c * q3 + s * q0]  # yaw first
-    R = rotation_matrices(X[6:10])
+    q0, q1, q2, q3 = X[quat]
+    X[quat] = [c * q0 - s * q3, c * q1 - s * q2, c * q2 + s * q1, c * q3 + s * q0]  # yaw first
+    R = rotation_matrices(X[quat])
     X[X_U: X_W + 1] += R.T @ wind  # ground-relative body velocity
     X[X_PN] = track.arrival - START_BEFORE_ARRIVAL
     X[X_PE] = 0.0
@@ -81,13 +96,14 @@ def initial_state(params: AircraftParams, wind, track: StandardTrack) -> np.ndar
 def touchdown_metrics(X: np.ndarray, wind_ned: np.ndarray, gust: np.ndarray, t: float,
                       params: AircraftParams) -> dict:
     """The touchdown numbers of the module docstring from one aircraft's state (17,)."""
-    R = rotation_matrices(X[6:10])
+    quat = X[X_Q0: X_Q3 + 1]
+    R = rotation_matrices(quat)
     gear = params["gear"]
     main = 0.5 * (np.asarray(gear["left_main"]) + np.asarray(gear["right_main"]))
     pos = X[X_PN: X_PD + 1] + R @ main
     v_ned = R @ X[X_U: X_W + 1]
     v_air = v_ned - wind_ned - R @ gust
-    euler = quaternion_to_euler(X[6:10])
+    euler = quaternion_to_euler(quat)
     return {"x": float(pos[0]), "y": float(pos[1]), "sink_rate": float(v_ned[2]),
             "airspeed": float(np.linalg.norm(v_air)),
             "ground_speed": float(np.hypot(v_ned[0], v_ned[1])),
@@ -104,6 +120,108 @@ def _contact_fraction(h_before: float, h_after: float) -> float:
 
 def _interpolate(before: dict, after: dict, f: float) -> dict:
     return {k: (1.0 - f) * before[k] + f * after[k] for k in after}
+
+
+class _Touchdowns:
+    """What :func:`fly` watches per aircraft: the touchdown metrics at the first contact of a
+    wheel, the highest wheel lift after it (a bounce), where the roll-out stopped and the
+    pitch-rate tracking error in the air."""
+
+    def __init__(self, N: int, params: AircraftParams, ap: Autopilot, w_loop: float):
+        self.params, self.ap, self.w_loop = params, ap, w_loop
+        self.adaptive = ap.inner_kind == "aimc"
+        self.touched = np.zeros(N, dtype=bool)
+        self.metrics: list[dict | None] = [None] * N
+        self.max_lift = np.zeros(N)
+        self.stopped_at = np.full(N, np.nan)
+        self.q_sq = np.zeros(N)
+        self.n_air = np.zeros(N)
+
+    def pitch_rate_error(self, q: np.ndarray, q_cmd: np.ndarray) -> None:
+        """Accumulate (q − q_cmd)² of the aircraft still in the air."""
+        airborne = ~self.touched
+        self.q_sq += np.where(airborne, (q - q_cmd) ** 2, 0.0)
+        self.n_air += airborne
+
+    def step(self, ac: Aircraft, cmd: np.ndarray) -> None:
+        """One integration step of ``ac``, taking the metrics of the aircraft whose wheels
+        reach the runway in it."""
+        if not self.touched.all():  # the state before the step, for the touchdown instant
+            self._X_before, self._h_before = ac.X.copy(), ac.wheel_height
+        ac.step(cmd)
+        wow = ac.weight_on_wheels
+        new = wow & ~self.touched
+        for i in np.flatnonzero(new):
+            self.metrics[i] = self._contact(ac, i)
+        self.touched |= wow
+        self.max_lift = np.where(self.touched & ~new,
+                                 np.maximum(self.max_lift, ac.wheel_height), self.max_lift)
+
+    def _contact(self, ac: Aircraft, i: int) -> dict:
+        """Aircraft i's touchdown metrics, interpolated to the instant of contact."""
+        wind_i, gust_i = ac.wind.ned[i], ac.wind.gust[i]
+        t = ac.time
+        f = _contact_fraction(self._h_before[i], ac.wheel_height[i])
+        m = _interpolate(
+            touchdown_metrics(self._X_before[i], wind_i, gust_i, t - ac.dt, self.params),
+            touchdown_metrics(ac.X[i], wind_i, gust_i, t, self.params), f)
+        if self.adaptive:
+            model = self.ap.inner.current_model(i)
+            m["model_gain"] = float(abs(model.frequency_response([self.w_loop])[0]))
+            m["lambda"] = float(self.ap.inner.log["lam"][i])
+        return m
+
+    def stop(self, north: np.ndarray, ground_speed: np.ndarray) -> None:
+        """Mark where the aircraft on the ground have slowed below :data:`STOP_SPEED`."""
+        stop = self.touched & np.isnan(self.stopped_at) & (ground_speed < STOP_SPEED)
+        self.stopped_at[stop] = north[stop]
+
+    @property
+    def all_stopped(self) -> bool:
+        return bool(np.all(~np.isnan(self.stopped_at)))
+
+    def result(self, i: int) -> dict:
+        """Aircraft i's metrics (the module docstring's)."""
+        if self.metrics[i] is None:
+            return {"touched_down": False, "time": float("nan"), "bounced": False,
+                    "rollout_distance": float("nan"), "stopped": False,
+                    "q_rms_error": float(math.sqrt(self.q_sq[i] / max(self.n_air[i], 1)))}
+        d = dict(self.metrics[i])
+        d["touched_down"] = True
+        d["bounced"] = bool(self.max_lift[i] > BOUNCE_HEIGHT)
+        d["stopped"] = bool(not np.isnan(self.stopped_at[i]))
+        d["rollout_distance"] = float(self.stopped_at[i] - d["x"])
+        d["q_rms_error"] = float(math.sqrt(self.q_sq[i] / self.n_air[i]))
+        return d
+
+
+class _Recorder:
+    """The time series of :data:`RECORDED`, one sample per control period."""
+
+    def __init__(self):
+        self.series = {k: [] for k in RECORDED}
+
+    def sample(self, ac: Aircraft, ap: Autopilot, m: dict, cmd: np.ndarray) -> None:
+        sig = ac.signals
+        rec = self.series
+        rec["north"].append(ac.X[:, X_PN].copy())
+        rec["east"].append(ac.X[:, X_PE].copy())
+        rec["height"].append(ac.wheel_height)
+        rec["airspeed"].append(ac.airspeed)
+        rec["ground_speed"].append(sig[:, S_GROUND_SPEED].copy())
+        rec["sink_rate"].append(sig[:, S_VD].copy())
+        rec["pitch"].append(np.degrees(sig[:, S_THETA]))
+        rec["bank"].append(np.degrees(sig[:, S_PHI]))
+        rec["heading"].append(np.degrees(sig[:, S_PSI]))
+        rec["q"].append(m["q"].copy())
+        rec["q_cmd"].append(ap.q_cmd.copy())
+        rec["theta_cmd"].append(np.degrees(ap.theta_cmd))
+        rec["elevator"].append(np.degrees(cmd[:, C_ELEVATOR]))
+        rec["throttle"].append(cmd[:, C_THROTTLE].copy())
+        rec["wow"].append(ac.weight_on_wheels)
+
+    def arrays(self) -> dict:
+        return {k: np.array(v) for k, v in self.series.items()}
 
 
 def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none",
@@ -125,8 +243,9 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
     batch : int, optional
         Number of aircraft (default one).
     params, design, track : optional
-        The aircraft (default: the shipped parameter file), the autopilot design (default:
-        :func:`design_autopilot` of ``params``) and the track (default: Table 2).
+        The aircraft (default: the shipped parameter file), the track (default: Table 2) and
+        the autopilot design (default: :func:`design_autopilot` of ``params`` for ``track``;
+        a given design must be for the track's landing condition).
     t_max : float
         Simulated time limit (s); the run ends earlier once every aircraft has stopped.
     record : bool
@@ -140,8 +259,8 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
     """
     controller = _checks.choice("controller", controller, INNER)
     params = params or load_params()
-    design = design or design_autopilot(params)
     track = track or StandardTrack()
+    design = design or design_autopilot(params, track=track)
     t_max = _checks.positive("t_max", t_max)
     dt = _checks.positive("dt", dt)
     N = 1 if batch is None else _checks.integer("batch", batch, minimum=1)
@@ -153,85 +272,26 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
     ac = Aircraft(params, batch=N, dt=h, wind=Wind(wind, turbulence, seed=seed), seed=seed,
                   sensors=sensor_noise)
     ac.reset(initial_state(params, wind, track))
-    ap = Autopilot(design, params, controller, track, aimc_options)
-    ap.reset(N)
-    touched = np.zeros(N, dtype=bool)
-    metrics: list[dict | None] = [None] * N
-    max_lift = np.zeros(N)
-    stopped_at = np.full(N, np.nan)
-    q_sq = np.zeros(N)
-    n_air = np.zeros(N)
-    n_steps = round(t_max / design.dt)
-    w_loop = 1.0 / design.lam_q
-    rec = {k: [] for k in RECORDED} if record else None
-    t = 0.0
-    for _ in range(n_steps):
+    ap = Autopilot(design, params, controller, track, aimc_options, batch=N)
+    watch = _Touchdowns(N, params, ap, w_loop=1.0 / design.lam_q)
+    rec = _Recorder() if record else None
+    for _ in range(round(t_max / design.dt)):
         m = ac.measure()
-        wow_meas = ac.weight_on_wheels | touched
-        cmd = ap.step(m, wow_meas)
-        airborne = ~touched
-        q_sq += np.where(airborne, (ac.X[:, X_Q] - ap.q_cmd) ** 2, 0.0)
-        n_air += airborne
+        cmd = ap.step(m, ac.weight_on_wheels | watch.touched)
+        watch.pitch_rate_error(ac.X[:, X_Q], ap.q_cmd)
         for _ in range(sub):
-            if not touched.all():  # the state before the step, for the touchdown instant
-                X_before, h_before = ac.X.copy(), ac.wheel_height
-            ac.step(cmd)
-            t += h
-            wow = ac.weight_on_wheels
-            new = wow & ~touched
-            for i in np.flatnonzero(new):
-                wind_i, gust_i = ac.wind.ned[i], ac.wind.gust[i]
-                f = _contact_fraction(h_before[i], ac.wheel_height[i])
-                metrics[i] = _interpolate(
-                    touchdown_metrics(X_before[i], wind_i, gust_i, t - h, params),
-                    touchdown_metrics(ac.X[i], wind_i, gust_i, t, params), f)
-                if controller == "aimc":
-                    model = ap.inner.current_model(i)
-                    metrics[i]["model_gain"] = float(abs(model.frequency_response([w_loop])[0]))
-                    metrics[i]["lambda"] = float(ap.inner.log["lam"][i])
-            touched |= wow
-            max_lift = np.where(touched & ~new, np.maximum(max_lift, ac.wheel_height), max_lift)
-        sig = ac.signals
-        gs = sig[:, 5]
-        stop = touched & np.isnan(stopped_at) & (gs < STOP_SPEED)
-        stopped_at[stop] = ac.X[stop, X_PN]
+            watch.step(ac, cmd)
+        watch.stop(ac.X[:, X_PN], ac.signals[:, S_GROUND_SPEED])
         if rec is not None:
-            rec["north"].append(ac.X[:, X_PN].copy())
-            rec["east"].append(ac.X[:, X_PE].copy())
-            rec["height"].append(ac.wheel_height)
-            rec["airspeed"].append(ac.airspeed)
-            rec["ground_speed"].append(gs.copy())
-            rec["sink_rate"].append(sig[:, 11].copy())
-            rec["pitch"].append(np.degrees(sig[:, 2]))
-            rec["bank"].append(np.degrees(sig[:, 1]))
-            rec["heading"].append(np.degrees(sig[:, 3]))
-            rec["q"].append(m["q"].copy())
-            rec["q_cmd"].append(ap.q_cmd.copy())
-            rec["theta_cmd"].append(np.degrees(ap.theta_cmd))
-            rec["elevator"].append(np.degrees(cmd[:, 0]))
-            rec["throttle"].append(cmd[:, 3].copy())
-            rec["wow"].append(ac.weight_on_wheels)
-        if np.all(~np.isnan(stopped_at)):
+            rec.sample(ac, ap, m, cmd)
+        if watch.all_stopped:
             break
-    out = []
-    for i in range(N):
-        if metrics[i] is None:
-            out.append({"touched_down": False, "time": float("nan"), "bounced": False,
-                        "rollout_distance": float("nan"), "stopped": False,
-                        "q_rms_error": float(math.sqrt(q_sq[i] / max(n_air[i], 1)))})
-            continue
-        d = dict(metrics[i])
-        d["touched_down"] = True
-        d["bounced"] = bool(max_lift[i] > BOUNCE_HEIGHT)
-        d["stopped"] = bool(not np.isnan(stopped_at[i]))
-        d["rollout_distance"] = float(stopped_at[i] - d["x"])
-        d["q_rms_error"] = float(math.sqrt(q_sq[i] / n_air[i]))
-        out.append(d)
-    result = LandingResult(metrics=out, final_state=ac.X.copy(), controller=controller,
+    result = LandingResult(metrics=[watch.result(i) for i in range(N)],
+                           final_state=ac.X.copy(), controller=controller,
                            wind=tuple(wind.tolist()))
     if rec is not None:
-        result.t = np.arange(1, len(rec["north"]) + 1) * design.dt
-        result.series = {k: np.array(v) for k, v in rec.items()}
+        result.series = rec.arrays()
+        result.t = np.arange(1, len(result.series["north"]) + 1) * design.dt
     if controller == "aimc" and record:
         result.series["supervisor"] = ap.inner.summary()
     return result

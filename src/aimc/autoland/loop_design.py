@@ -3,13 +3,15 @@
 Longitudinal cascade: height → pitch angle → pitch rate → elevator. The inner pitch-rate loop
 is IMC or AIMC (or a Ziegler–Nichols PID baseline) on the internal model ``Gm = −q/δe`` (eq. 35)
 taken at the *nominal* condition (cruise, 4000 m, 50 m/s) — a different condition from the
-landing, so fixed IMC faces the mismatch the paper's adaptation is meant to remove. The outer
-pitch and height loops are PID tuned by the Ziegler–Nichols closed-loop rule, with the ultimate
-points computed (:func:`aimc.ziegler_nichols`, exact phase crossover) on the *landing* condition's
-linear model with the inner loops closed as designed (the paper's choice for these two loops).
-They use the method's "no overshoot" row (kp = 0.2 Ku, ti = Pu/2, td = Pu/3): with the 1942
-row (0.6 Ku) the two cascaded loops, designed a quarter-decay apart, fell into a height limit
-cycle of ±7 m as soon as the pitch-rate loop differed from its design.
+landing, so fixed IMC faces the mismatch the paper's adaptation is meant to remove. The
+*landing* condition is the track's steep descent in still air (:func:`landing_condition`).
+The outer pitch and height loops are PID tuned by the Ziegler–Nichols closed-loop rule, with
+the ultimate points computed (:func:`aimc.ziegler_nichols`, exact phase crossover) on the
+*landing* condition's linear model with the inner loops closed as designed (the paper's choice
+for these two loops). They use the method's "no overshoot" row (kp = 0.2 Ku, ti = Pu/2,
+td = Pu/3): with the 1942 row (0.6 Ku) the two cascaded loops, designed a quarter-decay
+apart, fell into a height limit cycle of ±7 m as soon as the pitch-rate loop differed from its
+design.
 
 The loops the paper leaves open are tuned for robustness rather than by Ziegler–Nichols, whose
 quarter-decay tuning made them oscillate (the speed loop chattered between idle and full
@@ -52,9 +54,11 @@ from ..models.arx import ARX
 from ..models.process import DelayedTF
 from ..uav.params import AircraftParams, load_params
 from ..uav.trim import LinearModel, TrimPoint, linearize, trim
+from .track import StandardTrack
 
 NOMINAL = {"airspeed": 50.0, "gamma": 0.0, "altitude": 4000.0}  # cruise (Table 1)
-LANDING = {"airspeed": 45.0, "gamma": -math.asin(2.0 / 45.0), "altitude": 50.0}
+#: Height (m) at which the landing condition is trimmed: on Table 2's steep segment.
+LANDING_ALTITUDE = 50.0
 DERIVATIVE_N = 10.0
 #: The Ziegler–Nichols row for the pitch and height loops
 #: (see :data:`aimc.design.pid_rules.ZIEGLER_NICHOLS`)
@@ -164,14 +168,49 @@ def _longitudinal(lin: LinearModel):
     return A, B
 
 
+def landing_condition(track: StandardTrack) -> dict:
+    """The landing condition of ``track``: its steep descent in still air, trimmed at
+    :data:`LANDING_ALTITUDE`.
+
+    The airspeed is the track's ground speed and the flight path descends at the steep
+    segment's sink rate, sin γ = −steep_sink / ground_speed (on Table 2's track 45 m/s and
+    2 m/s). Flying the track exactly would take tan γ = −steep_slope at an airspeed larger by
+    1/cos γ; the two differ by 0.1 % of the sink rate and of the speed.
+
+    Returns
+    -------
+    dict
+        ``airspeed`` (m/s), ``gamma`` (rad), ``altitude`` (m): the arguments of
+        :func:`~aimc.uav.trim`.
+    """
+    return {"airspeed": track.ground_speed,
+            "gamma": -math.asin(track.steep_sink / track.ground_speed),
+            "altitude": LANDING_ALTITUDE}
+
+
 def design_autopilot(params: AircraftParams | None = None, dt: float = 0.02,
-                     lam_q: float = 0.2) -> AutopilotDesign:
-    """Design every loop of :mod:`aimc.autoland.autopilot` from the parameter file."""
+                     lam_q: float = 0.2, track: StandardTrack | None = None) -> AutopilotDesign:
+    """Design every loop of :mod:`aimc.autoland.autopilot` from the parameter file.
+
+    Parameters
+    ----------
+    params : AircraftParams, optional
+        Default: the shipped parameter file.
+    dt : float, default 0.02
+        Control period (s).
+    lam_q : float, default 0.2
+        Filter time constant of the pitch-rate IMC (s).
+    track : StandardTrack, optional
+        The track to be flown (default: Table 2's); the landing condition, and with it the
+        outer loops' models and the feed-forward, is its steep descent
+        (:func:`landing_condition`).
+    """
     params = params or load_params()
     dt = _checks.positive("dt", dt)
     lam_q = _checks.positive("lam_q", lam_q)
+    track = track or StandardTrack()
     nominal = trim(params, **NOMINAL)
-    landing = trim(params, **LANDING)
+    landing = trim(params, **landing_condition(track))
     lin_nom = linearize(nominal, params)
     lin_land = linearize(landing, params)
     tau = 1.5 * dt
