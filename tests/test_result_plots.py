@@ -200,3 +200,16 @@ def test_landing_to_pandas_series_of_one_member(landing):
     assert set(df.columns) == {"t"} | recorded
     np.testing.assert_array_equal(df["height"].to_numpy(), landing.series["height"][:, 0])
     assert len(landing_plot.to_pandas(landing)) == 1
+
+
+def test_results_plot_and_export_themselves(aimc_run):
+    import matplotlib.figure
+
+    assert isinstance(aimc_run.plot(), matplotlib.figure.Figure)
+    np.testing.assert_array_equal(aimc_run.to_pandas()["y"].to_numpy(), aimc_run.y)
+    landing = LandingResult(
+        metrics=[{"x": 1.0, "sink_rate": 0.4}], t=np.array([0.02, 0.04]),
+        series={k: np.zeros((2, 1)) for k in ("north", "height", "airspeed", "ground_speed",
+                                               "sink_rate", "pitch", "theta_cmd")})
+    assert isinstance(landing.plot(), matplotlib.figure.Figure)
+    assert landing.to_pandas()["sink_rate"].tolist() == [0.4]

@@ -152,33 +152,36 @@ class Autopilot:
                 f"γ = {math.degrees(want['gamma']):.3f}°: design it with "
                 f"design_autopilot(params, track=track)")
         dt = self.dt = design.dt
+        N = self.batch
         lim = math.radians(params["surfaces"]["elevator_limit_deg"])
         self.elevator_ff, self.throttle_ff = land.elevator, land.throttle
         self.theta_ff = pitch_feed_forward(params, self.track, design)
         # u = δe_ff − δe within the surface
         u_limits = (self.elevator_ff - lim, self.elevator_ff + lim)
         if self.inner_kind == "imc":
-            self.inner = IMC(design.arx_nominal, design.lam_q, dt, limits=u_limits)
+            self.inner = IMC(design.arx_nominal, design.lam_q, dt, batch=N, limits=u_limits)
         elif self.inner_kind == "aimc":
             opts = {"adaptive_lambda": {"memory": "cumulative", "lam_max": 2.0 * design.lam_q},
                     "mrac": True, "forgetting": 0.995, "prefilter": PREFILTER}
             opts.update(aimc_options or {})
-            self.inner = AIMC(design.arx_nominal, design.lam_q, dt, limits=u_limits, **opts)
+            self.inner = AIMC(design.arx_nominal, design.lam_q, dt, batch=N, limits=u_limits,
+                              **opts)
         else:
-            self.inner = PID(design.inner_pid, dt, limits=u_limits)
+            self.inner = PID(design.inner_pid, dt, batch=N, limits=u_limits)
         # The derivative terms of the pitch and height loops act on measured rates (the gyro's q
         # for dθ/dt, the vertical velocity for dh/dt) instead of differentiating noisy angles
         # and heights: the PIDs run as PI and the rate terms are added here.
-        self.pitch = PID(_pi(design.pitch), dt, limits=(-Q_MAX, Q_MAX))
-        self.height = PID(_pi(design.height), dt, limits=(THETA_LIMITS[0] - 0.2,
-                                                          THETA_LIMITS[1]))
+        self.pitch = PID(_pi(design.pitch), dt, batch=N, limits=(-Q_MAX, Q_MAX))
+        self.height = PID(_pi(design.height), dt, batch=N,
+                          limits=(THETA_LIMITS[0] - 0.2, THETA_LIMITS[1]))
         self.k_pitch_rate = design.pitch.kp * design.pitch.td
         self.k_sink = design.height.kp * design.height.td
-        self.speed = PID(design.speed, dt, limits=(-self.throttle_ff, 1.0 - self.throttle_ff))
+        self.speed = PID(design.speed, dt, batch=N,
+                         limits=(-self.throttle_ff, 1.0 - self.throttle_ff))
         ail = math.radians(params["surfaces"]["aileron_limit_deg"])
-        self.roll = PID(design.roll, dt, limits=(-ail, ail))
-        self.course = PID(design.course, dt, limits=(-BANK_MAX, BANK_MAX))
-        self.cross = PID(design.track, dt, limits=(-COURSE_MAX, COURSE_MAX))
+        self.roll = PID(design.roll, dt, batch=N, limits=(-ail, ail))
+        self.course = PID(design.course, dt, batch=N, limits=(-BANK_MAX, BANK_MAX))
+        self.cross = PID(design.track, dt, batch=N, limits=(-COURSE_MAX, COURSE_MAX))
         self.rudder_limit = math.radians(params["surfaces"]["rudder_limit_deg"])
         self.steer_limit = math.radians(params["gear"]["nose_steer_limit_deg"])
         gear = params["gear"]
@@ -192,7 +195,6 @@ class Autopilot:
         for c in (self.inner, self.pitch, self.height, self.speed, self.roll, self.course,
                   self.cross):
             c.reset()
-            c.ensure(N)
         self.on_ground = np.zeros(N, dtype=bool)
         self.t_ground = np.zeros(N)
         self.theta_touch = np.zeros(N)
@@ -233,31 +235,31 @@ class Autopilot:
         seg_ff = np.where(x < self.track.arrival, self.theta_ff["level"],
                           np.where(x < self.track.shallow_start, self.theta_ff["steep"],
                                    self.theta_ff["shallow"]))
-        theta_air = (seg_ff + self.height._advance(h_track,
+        theta_air = (seg_ff + self.height.advance(h_track,
                                                    np.ascontiguousarray(self.wheel_height(m)))
                      + self.k_sink * m["vd"])  # −kp td dh/dt with dh/dt = −vd
         ramp = _limit(self.t_ground / GROUND_PITCH_RAMP, 0.0, 1.0)
         theta_ground = self.theta_touch + (THETA_GROUND - self.theta_touch) * ramp
         self.theta_cmd = _limit(np.where(air, theta_air, theta_ground), *THETA_LIMITS)
         self.q_cmd = _limit(
-            self.pitch._advance(self.theta_cmd, np.ascontiguousarray(m["theta"]))
+            self.pitch.advance(self.theta_cmd, np.ascontiguousarray(m["theta"]))
             - self.k_pitch_rate * m["q"], -Q_MAX, Q_MAX)
-        u = self.inner._advance(self.q_cmd, np.ascontiguousarray(m["q"]))
+        u = self.inner.advance(self.q_cmd, np.ascontiguousarray(m["q"]))
         # once the nose is down the elevator goes neutral: at roll-out speeds it has no
         # authority left and the pitch loops would only wind up
         elevator = np.where(self.t_ground > GROUND_PITCH_RAMP + ELEVATOR_RELEASE, 0.0,
                             self.elevator_ff - u)
         v_meas = np.where(air, m["ground_speed"], self.track.ground_speed)
-        thr = self.throttle_ff + self.speed._advance(np.full(N, self.track.ground_speed),
+        thr = self.throttle_ff + self.speed.advance(np.full(N, self.track.ground_speed),
                                                      np.ascontiguousarray(v_meas))
         throttle = np.where(air, thr, 0.0)
         brake = np.where(self.t_ground > BRAKE_DELAY, 1.0, 0.0)
         # ---- lateral ---------------------------------------------------------------------
         chi = np.arctan2(m["ve"], m["vn"])
-        chi_cmd = self.cross._advance(np.zeros(N), np.ascontiguousarray(m["east"]))
-        phi_air = self.course._advance(np.ascontiguousarray(_wrap(chi_cmd - chi)), np.zeros(N))
+        chi_cmd = self.cross.advance(np.zeros(N), np.ascontiguousarray(m["east"]))
+        phi_air = self.course.advance(np.ascontiguousarray(_wrap(chi_cmd - chi)), np.zeros(N))
         phi_cmd = np.where(air, phi_air, 0.0)
-        aileron = self.roll._advance(np.ascontiguousarray(phi_cmd), np.ascontiguousarray(m["phi"]))
+        aileron = self.roll.advance(np.ascontiguousarray(phi_cmd), np.ascontiguousarray(m["phi"]))
         a = dt / (WASHOUT + dt)
         self._r_low += a * (m["r"] - self._r_low)
         # positive rudder yaws the nose left (Cnδr < 0): δr = k_r r damps the yaw rate

@@ -72,6 +72,20 @@ class LandingResult:
     controller: str = ""
     wind: tuple = (0.0, 0.0, 0.0)
 
+    def plot(self, *, members: int = 10, track: StandardTrack | None = None):
+        """Height against the track, speeds, sink rate and pitch as a matplotlib Figure
+        (:func:`aimc.autoland.landing_plot.plot`; needs ``record=True``)."""
+        from .landing_plot import plot
+
+        return plot(self, members=members, track=track)
+
+    def to_pandas(self, series: bool = False, member: int = 0):
+        """The touchdown metrics, one row per landing, or with ``series=True`` one member's
+        time series, as a pandas DataFrame (:func:`aimc.autoland.landing_plot.to_pandas`)."""
+        from .landing_plot import to_pandas
+
+        return to_pandas(self, series=series, member=member)
+
 
 def initial_state(params: AircraftParams, wind, track: StandardTrack) -> np.ndarray:
     """Level flight at the arrival height, crabbed to fly north at the track's ground speed."""
