@@ -27,8 +27,7 @@ def strict_json(text: str):
 
 
 def test_help_lists_subcommands(capsys):
-    with pytest.raises(SystemExit):
-        main(["--help"])
+    assert main(["--help"]) == 0  # main returns the exit status; it does not raise SystemExit
     out = capsys.readouterr().out
     for sub in ("design", "reproduce"):
         assert sub in out
@@ -47,7 +46,15 @@ def test_design_json_for_a_user_process(capsys):
 
 def test_design_bad_process_is_an_error_not_a_traceback(capsys):
     assert main(["design", "--foptd", "1", "-5", "1"]) == 2
-    assert "T must be > 0" in capsys.readouterr().err
+    assert capsys.readouterr().err == ("aimc design: error: argument --foptd: T must be a number "
+                                       "with 1e-06 <= T <= 1e+06 s; got '-5'\n")
+
+
+def test_design_negative_gain_in_exponent_form_is_a_value_not_an_option(capsys):
+    # argparse takes "-1e3" for an option unless the CLI protects it
+    assert main(["design", "--foptd", "-1e3", "10", "1", "--json"]) == 0
+    rows = {r["rule"]: r for r in strict_json(capsys.readouterr().out)["rows"]}
+    assert rows["imc-pid eq.16"]["kp"] == pytest.approx(imc_pid(-1e3, 10.0, 1.0, 1.0).kp)
 
 
 def test_rls_demo_json_reproduces_figure_4(capsys, tmp_path):
@@ -128,10 +135,9 @@ def test_landing_json_schema(capsys, tmp_path):
 
 def test_landing_bad_wind_is_an_error_not_a_traceback(capsys):
     assert main(["landing", "--wind", "3,4"]) == 2
-    assert "--wind must be N,E,D" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["landing", "--turbulence", "gale"])
-    assert "invalid choice" in capsys.readouterr().err
+    assert "argument --wind: must be N,E,D" in capsys.readouterr().err
+    assert main(["landing", "--turbulence", "gale"]) == 2
+    assert "argument --turbulence: invalid choice" in capsys.readouterr().err
 
 
 def test_strict_json_refuses_non_standard_tokens():
@@ -202,13 +208,16 @@ def test_a_user_backend_survives_importing_aimc_and_drawing(tmp_path):
 def test_reproduce_runs_its_table_of_studies(capsys, tmp_path, monkeypatch):
     import aimc.cli
 
-    def first(out, args):
+    def write_a(out):
         (out / "a.png").write_bytes(b"png")
-        return aimc.cli._Section("## First\n\nbody", [out / "a.png"])
+        return [out / "a.png"]
 
-    def second(out, args):
+    def first(args):
+        return aimc.cli._Section("## First\n\nbody", write_a)
+
+    def second(args):
         return aimc.cli._Section(f"## Second, {args.landings} landings",
-                                 ["3 figures in somewhere"],
+                                 lambda out: ["3 figures in somewhere"],
                                  csv_rows=[{"k": 1, "v": 0.5}, {"k": 2, "v": 1.5}])
 
     monkeypatch.setattr(aimc.cli, "STUDIES", (("one", first), ("two", second)))
@@ -221,3 +230,29 @@ def test_reproduce_runs_its_table_of_studies(capsys, tmp_path, monkeypatch):
         f"## First\n\nbody\n\nwrote {tmp_path / 'one.md'} and {tmp_path / 'a.png'}\n\n"
         f"## Second, 7 landings\n\nwrote {tmp_path / 'two.csv'}, {tmp_path / 'two.md'} and "
         "3 figures in somewhere\n")
+
+
+def test_rls_demo_square_wave_keeps_an_odd_period():
+    from aimc.experiments.rls_demo import square_wave
+
+    assert square_wave(10, 3).tolist() == [1, 1, -1, 1, 1, -1, 1, 1, -1, 1]
+    assert square_wave(8, 4).tolist() == [1, 1, -1, -1, 1, 1, -1, -1]
+    assert square_wave(4, 2).tolist() == [1, -1, 1, -1]
+    for bad in (0, 1, -2, 2.0):
+        with pytest.raises(ValueError, match="period must be an integer >= 2"):
+            square_wave(10, bad)
+
+
+def test_rls_demo_json_reports_the_period_it_used(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["rls-demo", "--json", "--period", "3", "--history", "--steps", "12"]) == 0
+    result = strict_json(capsys.readouterr().out)
+    assert result["options"]["period"] == 3 and len(result["history"]) == 12
+    assert list(tmp_path.iterdir()) == []  # --json without --out: no files
+
+
+def test_rls_demo_text_mode_writes_its_figure_to_out_by_default(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["rls-demo"]) == 0
+    assert f"figures: {Path('out') / 'fig4_rls.png'}" in capsys.readouterr().out
+    assert (tmp_path / "out" / "fig4_rls.png").stat().st_size > 10_000

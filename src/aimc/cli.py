@@ -1,15 +1,68 @@
-"""The ``aimc`` command line. ``aimc --help`` lists the subcommands."""
+"""The ``aimc`` command line. ``aimc --help`` lists the subcommands; docs/cli.md documents every
+option, its allowed range and the exit codes.
+
+Exit codes: 0 success; 1 the command ran but failed (no touchdown, results that could not be
+written, an internal error); 2 a usage error, reported before any work is done where possible
+(an option out of range, an unusable ``--out``, an input the library refuses); 130 interrupted
+(Ctrl-C). A closed standard output (``aimc design | head -1``) ends the command quietly with 0.
+Every failure is one line on standard error, ``aimc COMMAND: error: ...``, never a traceback
+(``AIMC_TRACEBACK=1`` shows the traceback of an internal error).
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
+import re
 import sys
+import tempfile
+import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from .experiments.report import markdown_table
+
+# -- exit codes -------------------------------------------------------------------------------
+
+OK = 0
+FAILED = 1  # the command ran and failed: no touchdown, results not written, internal error
+USAGE = 2  # an option out of range, an unusable --out, an input the library refuses
+INTERRUPTED = 130  # Ctrl-C (128 + SIGINT)
+
+SEED_LIMIT = 2**63  # seeds are 0 <= seed < 2**63 (numpy's and our int64 seed arithmetic)
+MAX_STEPS = 10**5
+MAX_LANDINGS = 10**5
+MAX_NOISE = 1e6
+F0_RANGE = (1e-6, 1e12)
+FOPTD_GAIN = (1e-6, 1e6)  # |K|
+FOPTD_TIME = (1e-6, 1e6)  # T and θ, s
+MAX_WIND = 100.0  # m/s, per NED component
+
+
+class CommandError(Exception):
+    """A failure the command reports as one line ``aimc COMMAND: error: MESSAGE``."""
+
+    def __init__(self, message: str, code: int = USAGE):
+        super().__init__(message)
+        self.code = code
+
+
+def _one_line(text: str, limit: int = 400) -> str:
+    """``text`` on one line (control characters escaped, runs of white space collapsed) and
+    at most ``limit`` characters long."""
+    text = re.sub(r"\s*\n\s*", " ", str(text).strip())
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def _say_error(prog: str, message: str) -> None:
+    print(f"{prog}: error: {_one_line(message)}", file=sys.stderr)
+
+
+# -- JSON -------------------------------------------------------------------------------------
 
 
 def _plain(obj):
@@ -31,6 +84,314 @@ def _print_json(obj) -> None:
     print(json.dumps(_plain(obj), allow_nan=False, indent=2))
 
 
+# -- option types: each parses one command-line string or raises ArgumentTypeError -------------
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number; got {text.strip()!r}") from None
+
+
+def _integer(text: str, what: str) -> int:
+    try:
+        return int(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be {what}; got {text.strip()!r}") from None
+
+
+def int_range(low: int, high: int, what: str | None = None) -> Callable[[str], int]:
+    """An option type: an integer with ``low <= value <= high``."""
+    what = what or f"an integer from {low} to {high}"
+
+    def parse(text: str) -> int:
+        k = _integer(text, what)
+        if not low <= k <= high:
+            raise argparse.ArgumentTypeError(f"must be {what}; got {text.strip()!r}")
+        return k
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def float_range(low: float, high: float) -> Callable[[str], float]:
+    """An option type: a finite number with ``low <= value <= high``."""
+
+    def parse(text: str) -> float:
+        x = _number(text)
+        if not low <= x <= high:  # also refuses nan
+            raise argparse.ArgumentTypeError(
+                f"must be a finite number from {low:g} to {high:g}; got {text.strip()!r}")
+        return x
+
+    parse.__name__ = "number"
+    return parse
+
+
+seed = int_range(0, SEED_LIMIT - 1, f"an integer with 0 <= seed < 2**63 (= {SEED_LIMIT})")
+
+
+def wind(text: str) -> tuple[float, float, float]:
+    """``N,E,D``: three finite numbers (m/s), each within ±MAX_WIND."""
+    parts = text.strip().split(",")
+    form = f"N,E,D: three numbers in m/s, each from {-MAX_WIND:g} to {MAX_WIND:g}"
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"must be {form}; got {text.strip()!r}")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be {form}; got {text.strip()!r}") from None
+    if not all(-MAX_WIND <= v <= MAX_WIND for v in values):
+        raise argparse.ArgumentTypeError(f"must be {form}; got {text.strip()!r}")
+    return values
+
+
+def choice(text: str) -> str:
+    """Choices compare without surrounding white space."""
+    return text.strip()
+
+
+class OutDir:
+    """The directory named by ``--out``.
+
+    Parsing checks what can be checked without touching the file system: the name is not
+    empty, neither it nor a parent is an existing file. :meth:`prepare`, called before the work,
+    creates the directory and a temporary file in it (then removes the file);
+    :meth:`rollback` removes the directories it created, if they are still empty.
+    """
+
+    def __init__(self, text: str):
+        if text == "":
+            raise argparse.ArgumentTypeError("must name a directory; got an empty string")
+        if "\0" in text:
+            raise argparse.ArgumentTypeError(f"must not contain a NUL character; got {text!r}")
+        self.path = Path(text)
+        self._created: list[Path] = []
+        try:
+            for p in (self.path, *self.path.parents):
+                if p.is_dir():
+                    break
+                if p.exists() or p.is_symlink():
+                    raise argparse.ArgumentTypeError(
+                        f"{str(p)!r} is a file, not a directory" if p == self.path else
+                        f"{str(p)!r} is a file, so the directory {text!r} cannot be created")
+        except OSError as exc:
+            raise argparse.ArgumentTypeError(f"cannot use {text!r}: {_reason(exc)}") from None
+
+    def __repr__(self) -> str:
+        return f"OutDir({str(self.path)!r})"
+
+    def prepare(self) -> None:
+        """Create the directory and check that a file can be written in it, or raise
+        :class:`CommandError` (and leave nothing behind)."""
+        try:
+            for p in reversed((self.path, *self.path.parents)):  # the root first
+                if not p.is_dir():
+                    p.mkdir()
+                    self._created.append(p)
+            fd, probe = tempfile.mkstemp(dir=self.path, prefix=".aimc-write-test-")
+            os.close(fd)
+            os.unlink(probe)
+        except OSError as exc:
+            self.rollback()
+            raise CommandError(f"argument --out: cannot write in {str(self.path)!r}: "
+                               f"{_reason(exc)}") from None
+
+    def rollback(self) -> None:
+        """Remove the directories :meth:`prepare` created, deepest first, if still empty."""
+        while self._created:
+            try:
+                self._created.pop().rmdir()
+            except OSError:
+                break  # not empty: something was written; keep it and its parents
+
+
+def out_dir(text: str) -> OutDir:
+    return OutDir(text)
+
+
+out_dir.__name__ = "directory"
+
+
+def params_file(text: str) -> Path:
+    """An existing, readable TOML file."""
+    if text == "":
+        raise argparse.ArgumentTypeError("must name a TOML file; got an empty string")
+    path = Path(text)
+    try:
+        if not path.is_file():
+            what = "is a directory" if path.is_dir() else "does not exist"
+            raise argparse.ArgumentTypeError(f"{text!r} {what}; expected a TOML file")
+        tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"cannot read {text!r}: {_reason(exc)}") from None
+    except UnicodeDecodeError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r} is not valid TOML: {exc}") from None
+    except ValueError as exc:  # e.g. a NUL character in the name
+        raise argparse.ArgumentTypeError(f"cannot use {text!r}: {exc}") from None
+    return path
+
+
+class _FOPTD(argparse.Action):
+    """``--foptd K T THETA``: 1e-6 <= |K| <= 1e6, 1e-6 <= T, THETA <= 1e6 (s)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        rules = (("K", *FOPTD_GAIN, True), ("T", *FOPTD_TIME, False),
+                 ("THETA", *FOPTD_TIME, False))
+        out = []
+        for text, (name, low, high, signed) in zip(values, rules, strict=True):
+            try:
+                x = _number(text)
+            except argparse.ArgumentTypeError:
+                x = math.nan
+            if not low <= (abs(x) if signed else x) <= high:
+                allowed = (f"{low:g} <= |K| <= {high:g}" if signed else
+                           f"{low:g} <= {name} <= {high:g} s")
+                raise argparse.ArgumentError(self, f"{name} must be a number with {allowed}; "
+                                                   f"got {text.strip()!r}")
+            out.append(x)
+        setattr(namespace, self.dest, out)
+
+
+# -- the parser -------------------------------------------------------------------------------
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports an error as one line: ``PROG: error: MESSAGE``."""
+
+    def error(self, message):
+        self.exit(USAGE, f"{self.prog}: error: {_one_line(message)}\n")
+
+
+def _protect_negative_numbers(argv: list[str]) -> list[str]:
+    """Let option values start with a minus sign: ``--wind -6,-10,0``, ``--foptd -2 10 1``,
+    ``--seed -1e5``. argparse would take such a token for an option unless it is a plain
+    decimal; with a leading space it is a value (the option types strip it)."""
+    number_like = re.compile(r"-(\d|\.\d|inf|nan)", re.IGNORECASE)
+    return [f" {a}" if i and number_like.match(a) else a for i, a in enumerate(argv)]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="aimc",
+        description="Adaptive internal model control: design, adaptation and the paper's "
+                    "studies. Exit codes: 0 success, 1 failure (no touchdown, results not "
+                    "written), 2 usage error, 130 interrupted.",
+    )
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    seed_help = "0 <= N < 2**63"
+
+    d = sub.add_parser("design", help="IMC, IMC-PID and baseline tuning rules with their margins")
+    d.add_argument("--foptd", nargs=3, action=_FOPTD, metavar=("K", "T", "THETA"),
+                   help="design for this FOPTD process instead of the five demonstration ones "
+                        f"({FOPTD_GAIN[0]:g} <= |K| <= {FOPTD_GAIN[1]:g}; T and THETA from "
+                        f"{FOPTD_TIME[0]:g} to {FOPTD_TIME[1]:g} s)")
+    d.add_argument("--out", type=out_dir, metavar="DIR",
+                   help="directory for the |S(jω)| figure (default: no figure)")
+    d.add_argument("--json", action="store_true", help="print one JSON object")
+    d.set_defaults(func=cmd_design)
+
+    q = sub.add_parser("rls-demo", help="the paper's §3.1 experiment (Figure 4): RLS on an ARX "
+                       "process; with output noise, least squares beside instrumental variables")
+    q.add_argument("--noise-std", type=float_range(0.0, MAX_NOISE), default=0.1, metavar="X",
+                   help="std of the white noise added to the square-wave input, "
+                        f"0 <= X <= {MAX_NOISE:g} (default 0.1)")
+    q.add_argument("--output-noise-std", type=float_range(0.0, MAX_NOISE), default=0.0,
+                   metavar="X", help="std of white measurement noise on the output, "
+                                     f"0 <= X <= {MAX_NOISE:g} (default 0)")
+    q.add_argument("--seed", type=seed, default=0, metavar="N",
+                   help=f"random seed, {seed_help} (default 0)")
+    q.add_argument("--steps", type=int_range(1, MAX_STEPS), default=50, metavar="N",
+                   help=f"number of updates, 1 <= N <= {MAX_STEPS} (default 50)")
+    q.add_argument("--period", type=int_range(2, MAX_STEPS), default=10, metavar="N",
+                   help=f"square-wave period in samples, 2 <= N <= {MAX_STEPS} (default 10)")
+    q.add_argument("--f0", type=float_range(*F0_RANGE), default=1000.0, metavar="X",
+                   help=f"initial covariance F0 = X·I, {F0_RANGE[0]:g} <= X <= "
+                        f"{F0_RANGE[1]:g} (default 1000)")
+    q.add_argument("--out", type=out_dir, metavar="DIR",
+                   help="directory for the figures (default: out; with --json: no figures)")
+    q.add_argument("--json", action="store_true", help="print one JSON object")
+    q.add_argument("--history", action="store_true",
+                   help="with --json: include the estimates of every step")
+    q.set_defaults(func=cmd_rls_demo, default_out="out")
+
+    pr = sub.add_parser("processes", help="process-control scenarios: ZN-PID, SIMC PI, IMC-PID, "
+                        "IMC, AIMC and AIMC+MRAC on drift, jumps, delay mismatch, load and noise, "
+                        "and a right-half-plane zero")
+    pr.add_argument("--seed", type=seed, default=0, metavar="N",
+                    help=f"noise seed, {seed_help} (default 0)")
+    pr.add_argument("--out", type=out_dir, metavar="DIR",
+                    help="directory for the figures (default: out; with --json: no figures)")
+    pr.add_argument("--json", action="store_true", help="print a JSON list of rows")
+    pr.set_defaults(func=cmd_processes, default_out="out")
+
+    ac = sub.add_parser("aircraft", help="the UAV model: trim at landing and cruise, linear "
+                        "models (eq. 34), modes, stall speed, q/δe")
+    ac.add_argument("--params", type=params_file, metavar="FILE",
+                    help="aircraft parameter file (TOML; default: the paper's UAV)")
+    ac.add_argument("--json", action="store_true", help="print one JSON object")
+    ac.set_defaults(func=cmd_aircraft)
+
+    la = sub.add_parser("landing", help="one autonomous landing of the UAV on the standard track")
+    la.add_argument("--controller", type=choice, choices=("imc", "aimc", "pid"), default="aimc",
+                    help="pitch-rate loop (default aimc)")
+    la.add_argument("--wind", type=wind, default=(0.0, 0.0, 0.0), metavar="N,E,D",
+                    help=f"NED wind in m/s, each component from {-MAX_WIND:g} to {MAX_WIND:g}, "
+                         "e.g. 6,10,0 (default calm)")
+    la.add_argument("--turbulence", type=choice,
+                    choices=("none", "light", "moderate", "severe"),
+                    default="none", help="Dryden turbulence (default none)")
+    la.add_argument("--seed", type=seed, default=0, metavar="N",
+                    help=f"turbulence and sensor-noise seed, {seed_help} (default 0)")
+    la.add_argument("--out", type=out_dir, metavar="DIR",
+                    help="directory for a figure of the landing (default: no figure)")
+    la.add_argument("--json", action="store_true", help="print the touchdown metrics as JSON")
+    la.set_defaults(func=cmd_landing)
+
+    r = sub.add_parser("reproduce", help="the main job: every study, tables and figures in --out")
+    r.add_argument("--out", type=out_dir, default="out", metavar="DIR",
+                   help="output directory (default: out)")
+    r.add_argument("--landings", type=int_range(1, MAX_LANDINGS), default=200, metavar="N",
+                   help="landings per cell of the turbulence Monte Carlo, "
+                        f"1 <= N <= {MAX_LANDINGS} (default 200)")
+    r.set_defaults(func=cmd_reproduce)
+    return p
+
+
+def _check_combinations(args) -> None:
+    """What one option's type cannot see: how options go together."""
+    if getattr(args, "history", False) and not args.json:
+        raise CommandError("argument --history: only with --json (the text output has no "
+                           "history)")
+    if getattr(args, "default_out", None) and args.out is None and not args.json:
+        try:
+            args.out = out_dir(args.default_out)
+        except argparse.ArgumentTypeError as exc:
+            raise CommandError(f"argument --out (default {args.default_out}): {exc}") from None
+
+
+# -- writing ----------------------------------------------------------------------------------
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or str(exc) or type(exc).__name__
+
+
+def _write_failed(args, exc: OSError) -> int:
+    """Report a write that failed after the work was done (its result printed above)."""
+    out = str(args.out.path)
+    path = str(exc.filename or out)
+    _say_error(f"aimc {args.command}", f"cannot write {path!r} in --out {out!r}: "
+                                       f"{_reason(exc)}; the results above were not saved")
+    return FAILED
+
+
+# -- commands ---------------------------------------------------------------------------------
+
+
 def cmd_design(args) -> int:
     from .experiments import design_demo
     from .models.process import FOPTD
@@ -40,21 +401,24 @@ def cmd_design(args) -> int:
         K, T, theta = args.foptd
         cases = [design_demo.Case(f"FOPTD K={K:g} T={T:g} θ={theta:g}", FOPTD(K, T, theta))]
     result = design_demo.run(cases)
+    failure = None
     if args.out:
-        result["figure"] = str(
-            design_demo.figure(cases or design_demo.default_cases(), Path(args.out))
-        )
+        try:
+            result["figure"] = str(
+                design_demo.figure(cases or design_demo.default_cases(), args.out.path))
+        except OSError as exc:
+            failure = exc
     if args.json:
         _print_json(result)
-        return 0
-    print("Controller parameters and robustness on the true model (delay exact), λ = θ,")
-    print("derivative filtered at td/10:\n")
-    print(markdown_table(result["rows"]))
-    print("\nRobust λ for ±20 % gain and ±30 % delay uncertainty (condition after eq. 12):\n")
-    print(markdown_table(result["robust"]))
-    if args.out:
-        print(f"\nfigure: {result['figure']}")
-    return 0
+    else:
+        print("Controller parameters and robustness on the true model (delay exact), λ = θ,")
+        print("derivative filtered at td/10:\n")
+        print(markdown_table(result["rows"]))
+        print("\nRobust λ for ±20 % gain and ±30 % delay uncertainty (condition after eq. 12):\n")
+        print(markdown_table(result["robust"]))
+        if "figure" in result:
+            print(f"\nfigure: {result['figure']}")
+    return _write_failed(args, failure) if failure else OK
 
 
 def cmd_rls_demo(args) -> int:
@@ -62,44 +426,56 @@ def cmd_rls_demo(args) -> int:
 
     result = rls_demo.run(noise_std=args.noise_std, output_noise_std=args.output_noise_std,
                           seed=args.seed, steps=args.steps, period=args.period, f0=args.f0)
-    out = Path(args.out)
-    result["figures"] = [str(p) for p in rls_demo.figures(result, out)]
+    failure = None
+    if args.out:
+        try:
+            result["figures"] = [str(p) for p in rls_demo.figures(result, args.out.path)]
+        except OSError as exc:
+            failure = exc
     if not args.history:
         result = {k: v for k, v in result.items() if not k.startswith("history")}
     if args.json:
         _print_json(result)
-        return 0
-    print(f"true θ:        {result['theta_true']}")
-    print(f"estimated θ:   {[round(x, 4) for x in result['theta_final']]}")
-    print(f"converged at step {result['converged_step']} (paper: about 7)")
-    if "theta_final_iv" in result:
-        print(f"IV estimate:   {[round(x, 4) for x in result['theta_final_iv']]}")
-        print(f"largest relative error: least squares {result['error_rls']:.3%}, "
-              f"IV {result['error_iv']:.3%}")
-    print("figures: " + ", ".join(result["figures"]))
-    return 0
+    else:
+        print(f"true θ:        {result['theta_true']}")
+        print(f"estimated θ:   {[round(x, 4) for x in result['theta_final']]}")
+        print(f"converged at step {result['converged_step']} (paper: about 7)")
+        if "theta_final_iv" in result:
+            print(f"IV estimate:   {[round(x, 4) for x in result['theta_final_iv']]}")
+            print(f"largest relative error: least squares {result['error_rls']:.3%}, "
+                  f"IV {result['error_iv']:.3%}")
+        if "figures" in result:
+            print("figures: " + ", ".join(result["figures"]))
+    return _write_failed(args, failure) if failure else OK
 
 
 PROCESS_COLUMNS = ["scenario", "controller", "iae", "overshoot", "overshoot_late",
                    "settling_time", "model_following_iae", "stable", "control_effort"]
 
 
-def _processes(out: Path, seed: int = 0) -> tuple[list[dict], list[Path]]:
+def _process_figures(runs: dict, out: Path) -> list[Path]:
     from .experiments import process_scenarios
 
-    rows, runs = process_scenarios.run(seed=seed)
-    figures = [process_scenarios.figure(sc, series, out) for sc, series in runs.values()]
-    return rows, figures
+    return [process_scenarios.figure(sc, series, out) for sc, series in runs.values()]
 
 
 def cmd_processes(args) -> int:
-    rows, figures = _processes(Path(args.out), args.seed)
+    from .experiments import process_scenarios
+
+    rows, runs = process_scenarios.run(seed=args.seed)
+    figures, failure = [], None
+    if args.out:
+        try:
+            figures = _process_figures(runs, args.out.path)
+        except OSError as exc:
+            failure = exc
     if args.json:
         _print_json(rows)
-        return 0
-    print(markdown_table(rows, PROCESS_COLUMNS, digits=3))
-    print("\nfigures: " + ", ".join(str(f) for f in figures))
-    return 0
+    else:
+        print(markdown_table(rows, PROCESS_COLUMNS, digits=3))
+        if figures:
+            print("\nfigures: " + ", ".join(str(f) for f in figures))
+    return _write_failed(args, failure) if failure else OK
 
 
 def cmd_aircraft(args) -> int:
@@ -108,40 +484,46 @@ def cmd_aircraft(args) -> int:
     r = aircraft_report.report(args.params)
     if args.json:
         _print_json(r)
-        return 0
+        return OK
     print(aircraft_report.text(r))
-    return 0
-
-
-def _wind(text: str) -> tuple[float, float, float]:
-    parts = text.split(",")
-    if len(parts) != 3:
-        raise ValueError(f"--wind must be N,E,D (three numbers in m/s); got {text!r}")
-    return tuple(float(p) for p in parts)
+    return OK
 
 
 def cmd_landing(args) -> int:
     from .autoland import fly
 
-    res = fly(args.controller, _wind(args.wind), args.turbulence, seed=args.seed)
+    res = fly(args.controller, args.wind, args.turbulence, seed=args.seed)
     m = res.metrics[0]
     out = {"controller": args.controller, "wind": list(res.wind), "turbulence": args.turbulence,
            "seed": args.seed, **m}
+    failure = None
     if args.out:
-        out["figure"] = str(_landing_figure(res, Path(args.out)))
+        try:
+            out["figure"] = str(_landing_figure(res, args.out.path))
+        except OSError as exc:
+            failure = exc
+    t_end = float(res.t[-1]) if getattr(res, "t", None) is not None and len(res.t) else None
+    ended = f"{t_end:.1f} s" if t_end is not None else "the run's time limit"
     if args.json:
         _print_json(out)
-        return 0
-    if not m["touched_down"]:
-        print("no touchdown within the run")
-        return 1
-    print(f"touchdown at t = {m['time']:.2f} s: x = {m['x']:.2f} m, y = {m['y']:.2f} m from the "
-          f"aim point, sink {m['sink_rate']:.2f} m/s, airspeed {m['airspeed']:.1f} m/s, ground "
-          f"speed {m['ground_speed']:.1f} m/s, pitch {m['pitch_deg']:.2f}°, bank "
-          f"{m['bank_deg']:.2f}°; bounced: {m['bounced']}; roll-out {m['rollout_distance']:.0f} m")
-    if "figure" in out:
+    elif not m["touched_down"]:
+        print(f"no touchdown within {ended}: the aircraft was still in the air when the run "
+              "ended")
+    else:
+        rollout = (f"roll-out {m['rollout_distance']:.0f} m" if m.get("stopped", True)
+                   else f"roll-out not finished: still rolling when the run ended at {ended}")
+        print(f"touchdown at t = {m['time']:.2f} s: x = {m['x']:.2f} m, y = {m['y']:.2f} m from "
+              f"the aim point, sink {m['sink_rate']:.2f} m/s, airspeed {m['airspeed']:.1f} m/s, "
+              f"ground speed {m['ground_speed']:.1f} m/s, pitch {m['pitch_deg']:.2f}°, bank "
+              f"{m['bank_deg']:.2f}°; bounced: {m['bounced']}; {rollout}")
+    if "figure" in out and not args.json:
         print(f"wrote {out['figure']}")
-    return 0
+    if failure:
+        return _write_failed(args, failure)
+    if not m["touched_down"]:
+        _say_error("aimc landing", f"no touchdown within {ended}")
+        return FAILED
+    return OK
 
 
 def _landing_figure(res, out: Path) -> Path:
@@ -161,40 +543,44 @@ def _landing_figure(res, out: Path) -> Path:
     axes[0].set_title(f"{res.controller.upper()} landing, wind {res.wind}", fontsize=9)
     fig.tight_layout()
     path = out / f"landing_{res.controller}.png"
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    try:
+        fig.savefig(path, dpi=100)
+    finally:
+        plt.close(fig)
     return path
+
+
+# -- reproduce --------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
 class _Section:
-    """What one study of ``aimc reproduce`` hands back: its Markdown section (written to
-    ``NAME.md`` and printed), the table for ``NAME.csv`` if it has one, and the other things
-    it wrote (paths, or phrases such as "7 figures in out/processes") for the "wrote" line."""
+    """What one study of ``aimc reproduce`` computed: its Markdown section (written to
+    ``NAME.md`` and printed), the table for ``NAME.csv`` if it has one, and ``figures(out)``,
+    which writes its figures under the output folder and returns what it wrote (paths, or
+    phrases such as "7 figures in out/processes") for the "wrote" line."""
 
     markdown: str
-    outputs: list
+    figures: Callable[[Path], list] | None = None
     csv_rows: list[dict] | None = None
 
 
-def _study_design(out: Path, args) -> _Section:
+def _study_design(args) -> _Section:
     from .experiments import design_demo
 
     result = design_demo.run()
-    figure = design_demo.figure(design_demo.default_cases(), out)
     return _Section("## IMC and tuning-rule designs (paper §2–2.2)\n\n"
                     + markdown_table(result["rows"])
                     + "\n\n### Robust λ (±20 % gain, ±30 % delay)\n\n"
-                    + markdown_table(result["robust"]), [figure])
+                    + markdown_table(result["robust"]),
+                    lambda out: [design_demo.figure(design_demo.default_cases(), out)])
 
 
-def _study_rls(out: Path, args) -> _Section:
+def _study_rls(args) -> _Section:
     from .experiments import rls_demo
 
     fig4 = rls_demo.run()
-    rls_demo.figures(fig4, out)
     bias = rls_demo.run(output_noise_std=0.5, steps=2000)
-    rls_demo.figures(bias, out / "rls_bias")
     noisy = "output noise σ = 0.5, 2000 steps"
     rows = [
         {"experiment": "Figure 4 (σ_u = 0.1, 50 steps)", "estimator": "least squares",
@@ -207,53 +593,70 @@ def _study_rls(out: Path, args) -> _Section:
          "theta_final": _round(bias["theta_final_iv"]),
          "converged_step": bias["converged_step_iv"], "max_rel_error": bias["error_iv"]},
     ]
+
+    def figures(out: Path) -> list:
+        rls_demo.figures(fig4, out)
+        rls_demo.figures(bias, out / "rls_bias")
+        return [out / "fig4_rls.png", out / "rls_bias"]
+
     return _Section("## Parameter adaptation (paper §3.1, Figure 4; true θ = [1.5, 0.6, 2, -1.4], "
-                    "paper: converged in about 7 steps)\n\n" + markdown_table(rows),
-                    [out / "fig4_rls.png", out / "rls_bias"])
+                    "paper: converged in about 7 steps)\n\n" + markdown_table(rows), figures)
 
 
-def _study_processes(out: Path, args) -> _Section:
-    rows, figures = _processes(out / "processes")
+def _study_processes(args) -> _Section:
+    from .experiments import process_scenarios
+
+    rows, runs = process_scenarios.run()
+
+    def figures(out: Path) -> list:
+        paths = _process_figures(runs, out / "processes")
+        return [f"{len(paths)} figures in {out / 'processes'}"]
+
     return _Section("## Process scenarios: AIMC against fixed IMC and PID\n\n"
-                    + markdown_table(rows, PROCESS_COLUMNS, digits=3),
-                    [f"{len(figures)} figures in {out / 'processes'}"])
+                    + markdown_table(rows, PROCESS_COLUMNS, digits=3), figures)
 
 
-def _study_table3(out: Path, args) -> _Section:
+def _study_table3(args) -> _Section:
     from .experiments import table3
 
     rows, results = table3.run()
-    paths = table3.figures(results, out / "landing")
+
+    def figures(out: Path) -> list:
+        paths = table3.figures(results, out / "landing")
+        return [f"{len(paths)} figures (6–17 and the pitch-rate loop) in {out / 'landing'}"]
+
     return _Section("## Table 3: touchdown of the UAV under three winds (ours beside the "
-                    "paper's)\n\n" + table3.markdown(rows),
-                    [f"{len(paths)} figures (6–17 and the pitch-rate loop) in {out / 'landing'}"],
-                    csv_rows=rows)
+                    "paper's)\n\n" + table3.markdown(rows), figures, csv_rows=rows)
 
 
-def _study_monte_carlo(out: Path, args) -> _Section:
+def _study_monte_carlo(args) -> _Section:
     from .experiments import table3
 
     n = args.landings
     rows, points = table3.monte_carlo(n=n, turbulence="light")
-    figure = table3.scatter_figure(points, out / "landing" / "touchdown_scatter.png")
     return _Section(f"## Table 3 in light turbulence: {n} landings per cell, the same seeds for "
                     "every controller (AIMC also without its MRAC compensation)\n\n"
-                    + markdown_table(rows, digits=3), [figure], csv_rows=rows)
-
-
-def _study_elevator(out: Path, args) -> _Section:
-    from .experiments import elevator_mismatch
-
-    rows = elevator_mismatch.run()
-    figure = elevator_mismatch.figure(rows, out / "landing" / "elevator_mismatch.png")
-    series = elevator_mismatch.time_series_figure(out / "landing" / "elevator_0.6.png")
-    return _Section("## Landing with an elevator stronger or weaker than designed (calm air, "
-                    "one seed)\n\n" + markdown_table(rows, digits=3), [figure, series],
+                    + markdown_table(rows, digits=3),
+                    lambda out: [table3.scatter_figure(
+                        points, out / "landing" / "touchdown_scatter.png")],
                     csv_rows=rows)
 
 
-#: ``aimc reproduce``: (NAME, study) in the order they run; each study computes, writes its
-#: figures under the output folder and returns a :class:`_Section`.
+def _study_elevator(args) -> _Section:
+    from .experiments import elevator_mismatch
+
+    rows = elevator_mismatch.run()
+
+    def figures(out: Path) -> list:
+        return [elevator_mismatch.figure(rows, out / "landing" / "elevator_mismatch.png"),
+                elevator_mismatch.time_series_figure(out / "landing" / "elevator_0.6.png")]
+
+    return _Section("## Landing with an elevator stronger or weaker than designed (calm air, "
+                    "one seed)\n\n" + markdown_table(rows, digits=3), figures, csv_rows=rows)
+
+
+#: ``aimc reproduce``: (NAME, study) in the order they run; each study computes and returns a
+#: :class:`_Section`, which the command then writes under the output folder.
 STUDIES = (
     ("design", _study_design),
     ("rls", _study_rls),
@@ -265,7 +668,7 @@ STUDIES = (
 
 
 def _write_section(out: Path, name: str, section: _Section) -> list:
-    """``NAME.csv`` (if any) and ``NAME.md``; returns every path written, for the summary."""
+    """``NAME.csv`` (if any), ``NAME.md`` and the figures; returns every path written."""
     written = []
     if section.csv_rows is not None:
         from .experiments.table3 import write_csv
@@ -273,20 +676,29 @@ def _write_section(out: Path, name: str, section: _Section) -> list:
         written.append(write_csv(section.csv_rows, out / f"{name}.csv"))
     md = out / f"{name}.md"
     md.write_text(section.markdown + "\n")
-    return [*written, md, *section.outputs]
+    written.append(md)
+    if section.figures is not None:
+        written += section.figures(out)
+    return written
 
 
 def cmd_reproduce(args) -> int:
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = args.out.path
     for i, (name, study) in enumerate(STUDIES):
-        section = study(out, args)
-        written = _write_section(out, name, section)
+        section = study(args)
+        try:
+            written = _write_section(out, name, section)
+        except OSError as exc:
+            failure = exc
+        else:
+            failure = None
         if i:
             print()
         print(section.markdown + "\n")
+        if failure:
+            return _write_failed(args, failure)
         print(f"wrote {_and(written)}")
-    return 0
+    return OK
 
 
 def _and(items) -> str:
@@ -299,93 +711,73 @@ def _round(values, digits: int = 4) -> str:
     return "[" + ", ".join(f"{v:.{digits}f}" for v in values) + "]"
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="aimc",
-        description="Adaptive internal model control: design, adaptation and the paper's studies.",
-    )
-    sub = p.add_subparsers(dest="command", metavar="COMMAND")
-
-    d = sub.add_parser("design", help="IMC, IMC-PID and baseline tuning rules with their margins")
-    d.add_argument("--foptd", nargs=3, type=float, metavar=("K", "T", "THETA"),
-                   help="design for this FOPTD process instead of the five demonstration ones")
-    d.add_argument("--out", help="directory for the |S(jω)| figure")
-    d.add_argument("--json", action="store_true", help="print one JSON object")
-    d.set_defaults(func=cmd_design)
-
-    q = sub.add_parser("rls-demo", help="the paper's §3.1 experiment (Figure 4): RLS on an ARX "
-                       "process; with output noise, least squares beside instrumental variables")
-    q.add_argument("--noise-std", type=float, default=0.1,
-                   help="std of the white noise added to the square-wave input (default 0.1)")
-    q.add_argument("--output-noise-std", type=float, default=0.0,
-                   help="std of white measurement noise on the output (default 0)")
-    q.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    q.add_argument("--steps", type=int, default=50, help="number of updates (default 50)")
-    q.add_argument("--period", type=int, default=10,
-                   help="square-wave period in samples (default 10)")
-    q.add_argument("--f0", type=float, default=1000.0, help="initial covariance F0 = f0·I")
-    q.add_argument("--out", default="out", help="directory for the figures (default out)")
-    q.add_argument("--json", action="store_true", help="print one JSON object")
-    q.add_argument("--history", action="store_true", help="include the estimates of every step")
-    q.set_defaults(func=cmd_rls_demo)
-
-    pr = sub.add_parser("processes", help="process-control scenarios: ZN-PID, SIMC PI, IMC-PID, "
-                        "IMC, AIMC and AIMC+MRAC on drift, jumps, delay mismatch, load and noise, "
-                        "and a right-half-plane zero")
-    pr.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
-    pr.add_argument("--out", default="out", help="directory for the figures (default out)")
-    pr.add_argument("--json", action="store_true", help="print a JSON list of rows")
-    pr.set_defaults(func=cmd_processes)
-
-    ac = sub.add_parser("aircraft", help="the UAV model: trim at landing and cruise, linear "
-                        "models (eq. 34), modes, stall speed, q/δe")
-    ac.add_argument("--params", help="aircraft parameter file (TOML; default: the paper's UAV)")
-    ac.add_argument("--json", action="store_true", help="print one JSON object")
-    ac.set_defaults(func=cmd_aircraft)
-
-    la = sub.add_parser("landing", help="one autonomous landing of the UAV on the standard track")
-    la.add_argument("--controller", choices=("imc", "aimc", "pid"), default="aimc",
-                    help="pitch-rate loop (default aimc)")
-    la.add_argument("--wind", default="0,0,0", help="NED wind in m/s, e.g. 6,10,0 (default calm)")
-    la.add_argument("--turbulence", choices=("none", "light", "moderate", "severe"),
-                    default="none", help="Dryden turbulence (default none)")
-    la.add_argument("--seed", type=int, default=0, help="turbulence and sensor-noise seed")
-    la.add_argument("--out", help="directory for a figure of the landing")
-    la.add_argument("--json", action="store_true", help="print the touchdown metrics as JSON")
-    la.set_defaults(func=cmd_landing)
-
-    r = sub.add_parser("reproduce", help="the main job: every study, tables and figures in --out")
-    r.add_argument("--out", default="out", help="output directory (default: out)")
-    r.add_argument("--landings", type=int, default=200,
-                   help="landings per cell of the turbulence Monte Carlo (default 200)")
-    r.set_defaults(func=cmd_reproduce)
-    return p
+# -- main -------------------------------------------------------------------------------------
 
 
-def _join_negative_vectors(argv: list[str]) -> list[str]:
-    """``--wind -6,-10,0`` → ``--wind=-6,-10,0``: argparse would take the value for an option."""
-    out, i = [], 0
-    while i < len(argv):
-        if argv[i] == "--wind" and i + 1 < len(argv) and argv[i + 1].startswith("-"):
-            out.append(f"--wind={argv[i + 1]}")
-            i += 2
-        else:
-            out.append(argv[i])
-            i += 1
-    return out
+def _quiet_stdout() -> None:
+    """After a closed pipe: point standard output at devnull, so that the interpreter's final
+    flush does not fail again (the recipe of Python's ``signal`` documentation)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # no real file descriptor (e.g. captured)
+        pass
+
+
+def _run(args) -> int:
+    """Run the command ``args`` names; map every failure to an exit code and one line."""
+    prog = f"aimc {args.command}"
+    out = None
+    try:
+        _check_combinations(args)
+        out = getattr(args, "out", None)
+        if out is not None:
+            out.prepare()
+        code = int(args.func(args) or 0)
+    except CommandError as exc:
+        _say_error(prog, str(exc))
+        code = exc.code
+    except (ValueError, TypeError, ArithmeticError) as exc:  # the library refusing an input
+        _say_error(prog, str(exc) or type(exc).__name__)
+        code = USAGE
+    except KeyboardInterrupt:
+        code = INTERRUPTED
+    except BrokenPipeError:
+        _quiet_stdout()
+        return OK
+    except OSError as exc:
+        where = f"{str(exc.filename)!r}: " if exc.filename else ""
+        _say_error(prog, f"{where}{_reason(exc)}")
+        code = FAILED
+    except Exception as exc:
+        if os.environ.get("AIMC_TRACEBACK"):
+            raise
+        _say_error(prog, f"internal error: {type(exc).__name__}: {exc} (AIMC_TRACEBACK=1 "
+                         "shows the traceback)")
+        code = FAILED
+    if code != OK and out is not None:
+        out.rollback()
+    return code
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(_join_negative_vectors(sys.argv[1:] if argv is None else argv))
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 0
+    """Run ``aimc`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
     try:
-        return int(args.func(args) or 0)
-    except (ValueError, TypeError) as exc:
-        print(f"aimc {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        parser = build_parser()
+        try:
+            args = parser.parse_args(
+                _protect_negative_numbers(sys.argv[1:] if argv is None else list(argv)))
+        except SystemExit as exc:  # --help, or a usage error already reported
+            return exc.code if isinstance(exc.code, int) else USAGE
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return OK
+        return _run(args)
+    except KeyboardInterrupt:
+        return INTERRUPTED
+    except BrokenPipeError:
+        _quiet_stdout()
+        return OK
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -26,9 +26,16 @@ TOLERANCE = 0.01  # "converged": every estimate within 1 % of its true value
 
 
 def square_wave(steps: int, period: int) -> np.ndarray:
-    """±1 square wave, ``period`` samples per cycle, starting high."""
+    """±1 square wave of ``period`` >= 2 samples per cycle, starting high: high for the first
+    ⌈period/2⌉ samples of each cycle (an odd period has one more high sample than low ones).
+
+    >>> square_wave(7, 3).tolist()
+    [1.0, 1.0, -1.0, 1.0, 1.0, -1.0, 1.0]
+    """
+    if isinstance(period, bool) or not isinstance(period, int | np.integer) or period < 2:
+        raise ValueError(f"period must be an integer >= 2 (samples per cycle); got {period!r}")
     k = np.arange(steps)
-    return np.where((k // max(1, period // 2)) % 2 == 0, 1.0, -1.0)
+    return np.where(2 * (k % period) < period, 1.0, -1.0)
 
 
 def converged_step(history: np.ndarray, theta: np.ndarray, tol: float = TOLERANCE):
@@ -49,10 +56,11 @@ def run(noise_std: float = 0.1, output_noise_std: float = 0.0, seed: int = 0,
     """Run the experiment; returns a JSON-ready dict (histories as lists)."""
     if steps < 1:
         raise ValueError(f"steps must be >= 1; got {steps}")
+    square = square_wave(steps + 1, period)  # checks period
     if noise_std < 0 or output_noise_std < 0:
         raise ValueError("noise_std and output_noise_std must be >= 0")
     rng = np.random.default_rng(seed)
-    u = square_wave(steps + 1, period) + noise_std * rng.standard_normal(steps + 1)
+    u = square + noise_std * rng.standard_normal(steps + 1)
     y = PAPER_PROCESS.simulate(u)
     y_meas = y + output_noise_std * rng.standard_normal(steps + 1)
     theta = PAPER_PROCESS.theta
