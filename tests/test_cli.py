@@ -4,6 +4,7 @@ import functools
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -256,3 +257,18 @@ def test_rls_demo_text_mode_writes_its_figure_to_out_by_default(capsys, tmp_path
     assert main(["rls-demo"]) == 0
     assert f"figures: {Path('out') / 'fig4_rls.png'}" in capsys.readouterr().out
     assert (tmp_path / "out" / "fig4_rls.png").stat().st_size > 10_000
+
+
+COMMANDS = ("design", "rls-demo", "processes", "aircraft", "landing", "reproduce")
+
+
+def test_docs_cli_documents_every_option_of_every_command(capsys):
+    text = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    for command in COMMANDS:
+        assert main([command, "--help"]) == 0
+        options = set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", capsys.readouterr().out))
+        options.discard("--help")
+        section = text.split(f"## `aimc {command}`\n", 1)[1].split("\n## ", 1)[0]
+        rows = {re.match(r"\| `(--[a-z0-9-]+)", line).group(1)
+                for line in section.splitlines() if line.startswith("| `--")}
+        assert rows == options, command
