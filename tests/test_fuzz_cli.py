@@ -293,6 +293,11 @@ def test_negative_values_reach_the_option(stand_ins):
         assert stand_ins.calls[-1][1][1] == (-6.0, -10.0, 0.0)
     code, _, err = run(["rls-demo", "--noise-std", "-1e-3"])  # a number, but out of range
     assert code == 2 and "got '-1e-3'" in one_error_line(err, "argument --noise-std")
+    # a path is left as it is: "--out -x" is a missing value, "--out=-x" the folder -x
+    code, _, err = run(["design", "--out", "-x"])
+    assert code == 2 and "expected one argument" in one_error_line(err, "argument --out")
+    assert run(["design", "--out=-x"])[0] == 0 and Path("-x", FIGURE["design"]).exists()
+    assert run(["design", "--out", "-1e3"])[0] == 2 and not Path(" -1e3").exists()
 
 
 def test_history_without_json_is_refused(stand_ins):

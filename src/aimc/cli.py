@@ -266,12 +266,26 @@ class _Parser(argparse.ArgumentParser):
         self.exit(USAGE, f"{self.prog}: error: {_one_line(message)}\n")
 
 
+#: Options whose values are numbers, and how many values each takes.
+_NUMERIC_OPTIONS = {"--foptd": 3, "--noise-std": 1, "--output-noise-std": 1, "--seed": 1,
+                    "--steps": 1, "--period": 1, "--f0": 1, "--wind": 1, "--landings": 1}
+_NUMBER_LIKE = re.compile(r"-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
 def _protect_negative_numbers(argv: list[str]) -> list[str]:
-    """Let option values start with a minus sign: ``--wind -6,-10,0``, ``--foptd -2 10 1``,
-    ``--seed -1e5``. argparse would take such a token for an option unless it is a plain
-    decimal; with a leading space it is a value (the option types strip it)."""
-    number_like = re.compile(r"-(\d|\.\d|inf|nan)", re.IGNORECASE)
-    return [f" {a}" if i and number_like.match(a) else a for i, a in enumerate(argv)]
+    """Let the values of numeric options start with a minus sign: ``--wind -6,-10,0``,
+    ``--foptd -2 10 1``, ``--noise-std -1e-3`` (refused as out of range, not as a missing
+    value). argparse would take such a token for an option unless it is a plain decimal; with a
+    leading space it is a value (the numeric option types strip it)."""
+    out, pending = [], 0
+    for a in argv:
+        if pending:
+            out.append(f" {a}" if _NUMBER_LIKE.match(a) else a)
+            pending -= 1
+        else:
+            out.append(a)
+            pending = _NUMERIC_OPTIONS.get(a, 0)
+    return out
 
 
 def build_parser() -> argparse.ArgumentParser:
