@@ -382,6 +382,7 @@ def test_a_landing_without_touchdown_says_so_and_exits_1(json_mode, monkeypatch)
         assert r["touched_down"] is False and r["rollout_distance"] is None
     else:
         assert stdout.startswith("no touchdown within 2.0 s") and "nan" not in stdout
+        assert "wheels 0.0 m up" in stdout
 
 
 @pytest.mark.parametrize("json_mode", [False, True], ids=["text", "json"])

@@ -521,8 +521,10 @@ def cmd_landing(args) -> int:
     if args.json:
         _print_json(out)
     elif not m["touched_down"]:
+        height = getattr(res, "series", {}).get("height")
+        where = f", its wheels {float(height[-1, 0]):.1f} m up" if height is not None else ""
         print(f"no touchdown within {ended}: the aircraft was still in the air when the run "
-              "ended")
+              f"ended{where}")
     else:
         rollout = (f"roll-out {m['rollout_distance']:.0f} m" if m.get("stopped", True)
                    else f"roll-out not finished: still rolling when the run ended at {ended}")
