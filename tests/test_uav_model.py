@@ -24,7 +24,7 @@ def test_parameter_file_errors_name_the_key(tmp_path):
         "unknown key": (text.replace("mass = 200.0", "mass = 200.0\nmas = 1.0"),
                         r"unknown key \[mass\] mas"),
         "negative mass": (text.replace("mass = 200.0", "mass = -5.0"),
-                          r"\[mass\] mass must be > 0"),
+                          r"\[mass\] mass must lie in \(0, 1e6\]; got -5"),
         "missing key": (text.replace("chord = 0.54", ""), r"missing key \[geometry\] chord"),
         "non-SPD inertia": (text.replace("Ixz = 0.0", "Ixz = 500.0"), "not positive definite"),
         "bad gear": (text.replace("nose = [1.2, 0.0, 0.55]", "nose = [1.2, 0.0]"),
@@ -241,7 +241,7 @@ def test_with_values_changes_a_checked_copy():
     assert PARAMS.with_switches(gear=False).with_values(aero={"Cm0": 0.0}).switches["gear"] is False
     with pytest.raises(ValueError, match=r"unknown key \[aero\] Cmx"):
         PARAMS.with_values(aero={"Cmx": 1.0})
-    with pytest.raises(ValueError, match=r"\[mass\] mass must be > 0"):
+    with pytest.raises(ValueError, match=r"\[mass\] mass must lie in \(0, 1e6\]; got 0"):
         PARAMS.with_values(mass={"mass": 0.0})
     with pytest.raises(ValueError, match=r"unknown section \[wings\]"):
         PARAMS.with_values(wings={"span": 1.0})

@@ -1,15 +1,35 @@
 """The aircraft's parameters: one TOML file, checked key by key, packed for the kernels.
 
 :func:`load_params` reads a file (default: the paper's 200 kg UAV shipped with the package),
-refuses missing, unknown or non-physical values with a message naming the key, derives the
-inertia tensor from the radii of gyration and returns an :class:`AircraftParams`. Its
-:meth:`~AircraftParams.vector` is the flat float array the compiled dynamics read, with the
-index constants ``P_*`` below.
+refuses missing, unknown, badly shaped or non-physical values with a message naming the key and
+its allowed range, derives the inertia tensor from the radii of gyration and returns an
+:class:`AircraftParams`. Its :meth:`~AircraftParams.vector` is the flat float array the compiled
+dynamics read, with the index constants ``P_*`` below.
+
+Every key has an allowed range (:data:`RANGES`, written beside each key in the shipped file):
+the physical constraint (masses, lengths, time constants > 0, surface limits in (0, 90]°,
+friction coefficients ≥ 0, …) and a generous bound on magnitude, an order of magnitude or more
+beyond any published aircraft, so that a typo such as a limit in the wrong unit is caught and the
+forces cannot overflow. Signs that are unusual but physical stay allowed (an unstable Cmα > 0, a
+positive Cmq). Checks of values derived from several keys name all of them:
+
+* the principal moments of inertia are positive and obey the triangle inequalities
+  I1 ≤ I2 + I3 (a rigid body's) — ``[mass] Rx, Ry, Rz, Ixz, fuselage_length`` and
+  ``[geometry] span``;
+* the aspect ratio b²/S lies in [0.5, 60] and the mean aerodynamic chord c within
+  [0.5, 2] × S/b (a tapered wing's is 1 to 4/3 of it) — ``[geometry]``;
+* the stall blend's exponent M α0 is at most 300, so that it stays finite in floating point —
+  ``[aero] stall_sharpness, alpha_stall_deg``;
+* the nose wheel is ahead of the centre of gravity, the left main wheel on the left (y < 0),
+  the right one on the right, and the centre of gravity above the triangle of the three
+  wheels (the aircraft stands on its gear) — ``[gear] nose, left_main, right_main``.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
+import os
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -18,6 +38,29 @@ from pathlib import Path
 import numpy as np
 
 DEFAULT_FILE = "uav200.toml"
+
+
+class Range:
+    """An interval of allowed values written as in mathematics, ``Range("(0, 90]")``: above 0,
+    at most 90."""
+
+    def __init__(self, text: str):
+        lo, hi = text[1:-1].split(",")
+        self.text = text
+        self.low, self.high = float(lo), float(hi)
+        self.low_open, self.high_open = text[0] == "(", text[-1] == ")"
+
+    def __contains__(self, x: float) -> bool:
+        above = x > self.low if self.low_open else x >= self.low
+        below = x < self.high if self.high_open else x <= self.high
+        return above and below
+
+    def __str__(self) -> str:
+        return self.text
+
+    def __repr__(self) -> str:
+        return f"Range({self.text!r})"
+
 
 _AERO = ("CL0", "CLalpha", "CLq", "CLde", "CD0", "oswald", "CDq", "CDde", "Cm0", "Cmalpha",
          "Cmq", "Cmde", "CY0", "CYbeta", "CYp", "CYr", "CYda", "CYdr", "Cl0", "Clbeta", "Clp",
@@ -36,13 +79,55 @@ _SCHEMA = {
     "sensors": tuple(f"{s}_{k}" for s in ("q", "attitude", "airspeed", "ground_speed",
                                           "height", "position") for k in ("noise", "bias")),
 }
-_POSITIVE = {"mass", "fuselage_length", "Rx", "Ry", "Rz", "wing_area", "span", "chord", "oswald",
-             "alpha_stall_deg", "stall_sharpness", "static_thrust", "zero_thrust_speed",
-             "throttle_tau", "main_stiffness", "nose_stiffness", "slip_speed",
-             "nose_steer_limit_deg",
-             *(k for k in _SCHEMA["surfaces"])}
-_NONNEGATIVE = {"main_damping", "nose_damping", "mu_roll", "mu_brake", "mu_side", "CD0",
-                *(k for k in _SCHEMA["sensors"] if k.endswith("noise"))}
+#: The gear's contact points: three numbers (x, y, z) in m, body axes from the centre of gravity.
+POINTS = ("nose", "left_main", "right_main")
+#: Allowed range of each coordinate of a contact point (z > 0: below the centre of gravity).
+POINT_RANGES = {"x": Range("[-100, 100]"), "y": Range("[-100, 100]"),
+                "z": Range("(0, 20]")}
+
+
+def _ranges() -> dict[str, Range]:
+    """The allowed range of every scalar key (units as in the shipped file)."""
+    r = {
+        # [mass]: kg, m, non-dimensional radii of gyration, kg m²
+        "mass": "(0, 1e6]", "fuselage_length": "(0, 100]", "Rx": "(0, 1]", "Ry": "(0, 1]",
+        "Rz": "(0, 1]", "Ixz": "(-inf, inf)",
+        # [geometry]: m², m, m
+        "wing_area": "(0, 1000]", "span": "(0, 100]", "chord": "(0, 20]",
+        # [aero]: the polar's CD0 and Oswald factor, the stall blend (deg, 1/rad)
+        "CL0": "[-2, 2]", "CLalpha": "(0, 20]", "CD0": "[0, 2]", "oswald": "(0, 1.5]",
+        "Cm0": "[-2, 2]", "Cmalpha": "[-20, 20]", "alpha_stall_deg": "(0, 90)",
+        "stall_sharpness": "(0, 1000]",
+        # [propulsion]: N, m/s, s
+        "static_thrust": "(0, 1e7]", "zero_thrust_speed": "(0, 1000]",
+        "throttle_tau": "[0.0001, 100]",
+        # [gear]: N/m, N s/m, friction coefficients, m/s, deg
+        "main_stiffness": "(0, 1e9]", "main_damping": "[0, 1e8]",
+        "nose_stiffness": "(0, 1e9]", "nose_damping": "[0, 1e8]", "mu_roll": "[0, 1]",
+        "mu_brake": "[0, 2]", "mu_side": "[0, 2]", "slip_speed": "[0.001, 10]",
+        "nose_steer_limit_deg": "(0, 90]",
+    }
+    for pre in ("CY", "Cl", "Cn"):  # side force, rolling and yawing moment
+        r.update({f"{pre}0": "[-2, 2]", f"{pre}beta": "[-20, 20]", f"{pre}p": "[-500, 500]",
+                  f"{pre}r": "[-500, 500]", f"{pre}da": "[-10, 10]", f"{pre}dr": "[-10, 10]"})
+    r.update({"CLq": "[-500, 500]", "CLde": "[-10, 10]", "CDq": "[-500, 500]",
+              "CDde": "[-10, 10]", "Cmq": "[-500, 500]", "Cmde": "[-10, 10]"})
+    for s in ("elevator", "aileron", "rudder"):  # deg, deg/s, s
+        r.update({f"{s}_limit_deg": "(0, 90]", f"{s}_rate_deg_s": "(0, 1e4]",
+                  f"{s}_tau": "[0.0001, 10]"})
+    bounds = {"q": "10", "attitude": "1", "airspeed": "100", "ground_speed": "100",
+              "height": "1000", "position": "1e4"}  # rad/s, rad, m/s, m/s, m, m
+    for s, b in bounds.items():
+        r.update({f"{s}_noise": f"[0, {b}]", f"{s}_bias": f"[-{b}, {b}]"})
+    return {k: Range(v) for k, v in r.items()}
+
+
+#: Allowed range of every scalar key.
+RANGES = _ranges()
+#: Bounds of the derived checks (see the module docstring).
+ASPECT_RATIO = Range("[0.5, 60]")
+CHORD_RATIO = Range("[0.5, 2]")
+STALL_EXPONENT_MAX = 300.0
 
 # Layout of the packed parameter vector.
 (P_MASS, P_S, P_B, P_C, P_IXX, P_IYY, P_IZZ, P_IXZ) = range(8)
@@ -110,6 +195,9 @@ class AircraftParams:
         for section, changes in sections.items():
             if section not in values:
                 raise ValueError(f"unknown section [{section}]; expected {', '.join(values)}")
+            if not isinstance(changes, dict):
+                raise TypeError(f"[{section}] must be a dict of keys and values; got "
+                                f"{_show(changes)}")
             for key, value in changes.items():
                 if key not in values[section]:
                     raise ValueError(f"unknown key [{section}] {key}")
@@ -157,26 +245,71 @@ def _replace_switches(params: AircraftParams, switches: dict) -> AircraftParams:
     return AircraftParams(params.values, params.inertia, params.source, dict(switches))
 
 
-def _check(section: str, key: str, value):
-    name = f"[{section}] {key}"
-    if key in ("nose", "left_main", "right_main"):
-        arr = np.asarray(value, dtype=float) if isinstance(value, list) else None
-        if arr is None or arr.shape != (3,) or not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name} must be a list of three finite numbers (x, y, z in m); "
-                             f"got {value!r}")
-        if arr[2] <= 0:
-            raise ValueError(f"{name} must lie below the centre of gravity (z > 0); got {value!r}")
-        return arr.tolist()
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"{name} must be a number; got {value!r}")
-    x = float(value)
+def _show(value) -> str:
+    """repr of a value as read, shortened for a message."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def _number(name: str, value, what: str = "a number") -> float:
+    """``value`` as a finite float, or a ValueError naming ``name``."""
+    if not _is_number(value):
+        raise ValueError(f"{name} must be {what}; got {_show(value)}")
+    try:
+        x = float(value)
+    except OverflowError:
+        raise ValueError(f"{name} must be {what} of floating-point size; "
+                         f"got {_show(value)}") from None
     if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite; got {value!r}")
-    if key in _POSITIVE and x <= 0:
-        raise ValueError(f"{name} must be > 0; got {x}")
-    if key in _NONNEGATIVE and x < 0:
-        raise ValueError(f"{name} must be >= 0; got {x}")
+        raise ValueError(f"{name} must be finite; got {_show(value)}")
     return x
+
+
+def _check(section: str, key: str, value):
+    """One value checked against its type and range: a float, or for a contact point of the
+    gear a list of three floats."""
+    name = f"[{section}] {key}"
+    if key in POINTS:
+        if not isinstance(value, list | tuple) or len(value) != 3 or not all(
+                _is_number(v) for v in value):
+            raise ValueError(f"{name} must be a list of three numbers (x, y, z in m); "
+                             f"got {_show(value)}")
+        point = [_number(name, v) for v in value]
+        for (axis, allowed), x in zip(POINT_RANGES.items(), point, strict=True):
+            if x not in allowed:
+                where = " (below the centre of gravity)" if axis == "z" else ""
+                raise ValueError(f"{name}: {axis} must lie in {allowed} m{where}; "
+                                 f"got {_show(value)}")
+        return point
+    x = _number(name, value)
+    allowed = RANGES[key]
+    if x not in allowed:
+        raise ValueError(f"{name} must lie in {allowed}; got {x:g}")
+    return x
+
+
+def _read(path) -> tuple[str, str]:
+    """(text, source) of the parameter file ``path`` (None: the shipped one)."""
+    if path is None:
+        return (resources.files("aimc.data").joinpath(DEFAULT_FILE).read_text(),
+                f"aimc/data/{DEFAULT_FILE}")
+    if not isinstance(path, str | os.PathLike):
+        raise TypeError(f"path must be a file name (str or pathlib.Path); got {_show(path)}")
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"params file {str(path)!r} is a directory, not a TOML file")
+    if not path.exists():
+        raise ValueError(f"params file {str(path)!r} does not exist")
+    try:
+        return path.read_text(encoding="utf-8"), str(path)
+    except UnicodeDecodeError:
+        raise ValueError(f"params file {str(path)!r} is not a UTF-8 text file") from None
+    except OSError as exc:
+        raise ValueError(f"params file {str(path)!r} cannot be read: {exc.strerror}") from None
 
 
 def load_params(path: str | Path | None = None) -> AircraftParams:
@@ -185,17 +318,15 @@ def load_params(path: str | Path | None = None) -> AircraftParams:
     Raises
     ------
     ValueError
-        For a missing or unknown section or key, or a non-physical value (the message names
-        ``[section] key``), or an inertia tensor that is not positive definite.
+        For a file that is missing, a directory or not TOML; a missing or unknown section or
+        key; a value of the wrong type or shape or outside its range (:data:`RANGES`); or
+        values that together are not physical (the checks of the module docstring). The
+        message names ``[section] key`` (every key a derived value comes from) and what is
+        allowed.
+    TypeError
+        If ``path`` is not a file name.
     """
-    if path is None:
-        text = resources.files("aimc.data").joinpath(DEFAULT_FILE).read_text()
-        source = f"aimc/data/{DEFAULT_FILE}"
-    else:
-        path = Path(path)
-        if not path.is_file():
-            raise ValueError(f"params file {str(path)!r} does not exist")
-        text, source = path.read_text(), str(path)
+    text, source = _read(path)
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -209,6 +340,9 @@ def load_params(path: str | Path | None = None) -> AircraftParams:
         if section not in raw:
             raise ValueError(f"missing section [{section}] in {source}")
         got = raw[section]
+        if not isinstance(got, dict):
+            raise ValueError(f"[{section}] in {source} must be a table of keys "
+                             f"({', '.join(keys)}); got {section} = {_show(got)}")
         for key in got:
             if key not in keys:
                 raise ValueError(f"unknown key [{section}] {key} in {source}")
@@ -219,8 +353,9 @@ def load_params(path: str | Path | None = None) -> AircraftParams:
     return _build(values, source)
 
 
-def _build(values: dict, source: str) -> AircraftParams:
-    """Checked values → AircraftParams, with the inertia tensor from the radii of gyration."""
+def _inertia(values: dict) -> np.ndarray:
+    """The inertia tensor (kg m²) from the radii of gyration, checked: positive definite, with
+    principal moments that obey the triangle inequalities."""
     m, g = values["mass"], values["geometry"]
     L, b = m["fuselage_length"], g["span"]
     e = (b + L) / 2.0
@@ -229,8 +364,60 @@ def _build(values: dict, source: str) -> AircraftParams:
         [0.0, m["mass"] * (L * m["Ry"] / 2) ** 2, 0.0],
         [-m["Ixz"], 0.0, m["mass"] * (e * m["Rz"] / 2) ** 2],
     ])
-    if np.min(np.linalg.eigvalsh(inertia)) <= 0:
+    keys = "[mass] Rx, Ry, Rz, Ixz, mass, fuselage_length and [geometry] span"
+    if not np.all(np.isfinite(inertia)):
+        raise ValueError(f"{keys} give a non-finite inertia tensor {inertia.tolist()}")
+    principal = np.linalg.eigvalsh(inertia)
+    if np.min(principal) <= 0:
         raise ValueError(f"[mass] Ixz = {m['Ixz']} makes the inertia tensor not positive definite "
                          f"(|Ixz| must be below sqrt(Ixx Izz) = "
                          f"{math.sqrt(inertia[0, 0] * inertia[2, 2]):.4g})")
+    i1, i2, i3 = principal
+    if i3 > (i1 + i2) * (1 + 1e-12):
+        d = np.diag(inertia)
+        raise ValueError(
+            f"{keys} give principal moments of inertia {i1:.4g}, {i2:.4g}, {i3:.4g} kg m² "
+            f"(Ixx, Iyy, Izz = {d[0]:.4g}, {d[1]:.4g}, {d[2]:.4g}), which break the triangle "
+            f"inequality of a rigid body: the largest, {i3:.4g}, must not exceed the sum of the "
+            f"other two, {i1 + i2:.4g}")
+    return inertia
+
+
+def _check_derived(values: dict) -> None:
+    """The checks of values derived from several keys (see the module docstring)."""
+    g, a, gear = values["geometry"], values["aero"], values["gear"]
+    ar = g["span"] ** 2 / g["wing_area"]
+    if ar not in ASPECT_RATIO:
+        raise ValueError(f"[geometry] span and wing_area give an aspect ratio b²/S = {ar:.4g}; "
+                         f"a wing's lies in {ASPECT_RATIO}")
+    ratio = g["chord"] * g["span"] / g["wing_area"]
+    if ratio not in CHORD_RATIO:
+        raise ValueError(f"[geometry] chord = {g['chord']:g} m is {ratio:.4g} × the mean "
+                         f"geometric chord wing_area/span = {g['wing_area'] / g['span']:.4g} m; "
+                         f"a mean aerodynamic chord lies within {CHORD_RATIO} × it")
+    exponent = a["stall_sharpness"] * math.radians(a["alpha_stall_deg"])
+    if exponent > STALL_EXPONENT_MAX:
+        raise ValueError(f"[aero] stall_sharpness × alpha_stall_deg (in rad) = {exponent:.4g} "
+                         f"must be at most {STALL_EXPONENT_MAX:g} (the stall blend's "
+                         f"exponential stays finite)")
+    nose, left, right = (np.array(gear[k]) for k in POINTS)
+    if nose[0] <= 0:
+        raise ValueError(f"[gear] nose must be ahead of the centre of gravity (x > 0); got "
+                         f"{gear['nose']!r}")
+    if left[1] >= 0 or right[1] <= 0:
+        raise ValueError(f"[gear] left_main must lie on the left (y < 0) and right_main on the "
+                         f"right (y > 0); got {gear['left_main']!r} and {gear['right_main']!r}")
+    corners = [nose[:2], right[:2], left[:2]]  # each edge has the c.g. on its positive side
+    for p, q in zip(corners, corners[1:] + corners[:1], strict=True):
+        if (q[0] - p[0]) * (-p[1]) - (q[1] - p[1]) * (-p[0]) <= 0:
+            raise ValueError(f"[gear] nose, left_main and right_main: the centre of gravity "
+                             f"(x = y = 0) must lie inside the triangle of the three wheels "
+                             f"seen from above, or the aircraft tips over; got "
+                             f"{gear['nose']!r}, {gear['left_main']!r}, {gear['right_main']!r}")
+
+
+def _build(values: dict, source: str) -> AircraftParams:
+    """Checked values → AircraftParams, with the inertia tensor from the radii of gyration."""
+    inertia = _inertia(values)
+    _check_derived(values)
     return AircraftParams(values=values, inertia=inertia, source=source)
