@@ -158,8 +158,12 @@ def test_nonfinite_state_is_reported():
     ac.reset(LANDING.state)
     cmd = np.tile(CMD, (3, 1))
     cmd[1, 0] = np.nan
-    with pytest.raises(FloatingPointError, match=r"batch member 1, state"):
+    with pytest.raises(ValueError, match=r"commands must be finite; batch member 1, column "
+                                         r"'elevator' is nan"):
         ac.step(cmd)
+    ac.X[1, X_U] = np.nan  # a state corrupted from outside stops the run
+    with pytest.raises(FloatingPointError, match=r"non-finite at t = 0.010 s: batch member 1, state"):
+        ac.step(CMD)
     with pytest.raises(ValueError, match=r"state must contain only finite"):
         ac.reset(np.full(N_STATE, np.nan))
 

@@ -114,5 +114,5 @@ def test_bad_wind_arguments():
         Wind(mean=(1.0, 2.0))
     with pytest.raises(ValueError, match="batch"):
         Wind(batch=0)
-    with pytest.raises(ValueError, match="dt must be > 0"):
+    with pytest.raises(ValueError, match=r"dt must lie in \[1e-06, 1.0\]; got 0.0"):
         Wind(dt=0.0)

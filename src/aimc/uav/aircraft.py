@@ -3,8 +3,17 @@
 ``Aircraft(params, batch=N, dt=0.01, wind=Wind(...))`` holds N aircraft; ``reset(state)`` places
 them (a (17,) state for all, or (N, 17)), ``step(commands)`` advances
 every one by dt with RK4 under the current wind and gusts, and the properties give what a
-guidance law or a test needs. A state that turns non-finite stops the run with an error naming
-the time, the member and the state.
+guidance law or a test needs.
+
+``reset`` refuses a state outside the model's envelope, naming the member and the column: a
+quaternion whose norm is not 1 (within 1e-6; a zero one is no attitude, and a far from unit one
+is more likely a mistake, such as Euler angles in its place, than an attitude, so it is refused
+rather than normalised), a speed above :data:`~aimc.uav.dynamics.MAX_SPEED`, a body rate above
+:data:`~aimc.uav.dynamics.MAX_RATE`, the centre of gravity below the runway or above the
+modelled atmosphere, a surface beyond its limit, a throttle outside [0, 1]. ``step`` refuses
+non-finite commands; finite ones beyond a limit saturate there, as the actuators do. A state
+that turns non-finite all the same (a step too long for the aircraft's fastest modes, say)
+stops the run with a ``FloatingPointError`` naming the time, the member and the state.
 """
 
 from __future__ import annotations
@@ -12,7 +21,10 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _checks
+from .atmosphere import H_TOP
 from .dynamics import (
+    MAX_RATE,
+    MAX_SPEED,
     N_CMD,
     N_OBS,
     N_STATE,
@@ -23,16 +35,30 @@ from .dynamics import (
     O_WHEEL_HEIGHT,
     O_WOW,
     RK4,
+    X_AILERON,
+    X_ELEVATOR,
+    X_P,
     X_PD,
+    X_R,
+    X_RUDDER,
+    X_THROTTLE,
+    X_U,
+    X_W,
+    check_quaternions,
     observe_kernel,
 )
-from .params import AircraftParams, load_params
+from .params import P_LIM, AircraftParams, load_params
 from .sensors import N_SIGNALS, S_PHI, S_PSI, S_VD, S_VN, Sensors, true_signals
-from .wind import Wind
+from .wind import DT_RANGE, Wind
 
 STATE_NAMES = ("pn", "pe", "pd", "u", "v", "w", "q0", "q1", "q2", "q3", "p", "q", "r",
                "elevator", "aileron", "rudder", "throttle")
 COMMAND_NAMES = ("elevator", "aileron", "rudder", "throttle", "brake", "nose_steer")
+#: Tolerance on the norm of a state's quaternion.
+QUATERNION_TOLERANCE = 1e-6
+#: A step must be shorter than this many times the shortest lag (RK4 is stable on a lag
+#: 1/(τ s + 1) for dt < 2.78 τ).
+LAG_STEPS = 2.5
 
 
 class Aircraft:
@@ -46,7 +72,8 @@ class Aircraft:
         Number of aircraft; arrays have a leading axis of this length (a single aircraft is a
         batch of one).
     dt : float, default 0.01
-        Integration step (s).
+        Integration step (s), in [1e-6, 1] and below 2.5 times the shortest actuator or engine
+        lag of the parameter file (where RK4 would turn unstable on it).
     wind : Wind, optional
         The wind field: the aircraft take its settings (mean, turbulence, shear, seed, rate)
         and fly in a Wind of their own built from them for their batch and dt
@@ -61,14 +88,28 @@ class Aircraft:
     def __init__(self, params: AircraftParams | None = None, *, batch: int = 1,
                  dt: float = 0.01, wind: Wind | None = None, seed: int = 0,
                  sensors: bool = True):
-        self.params = params or load_params()
+        if params is None:
+            params = load_params()
+        elif not isinstance(params, AircraftParams):
+            raise TypeError(f"params must be an AircraftParams (from load_params); got "
+                            f"{type(params).__name__}")
+        self.params = params
         self.batch = _checks.integer("batch", batch, minimum=1)
-        self.dt = _checks.positive("dt", dt)
+        self.dt = _checks.in_range("dt", dt, *DT_RANGE)
+        lags = {f"[surfaces] {s}_tau": params["surfaces"][f"{s}_tau"]
+                for s in ("elevator", "aileron", "rudder")}
+        lags["[propulsion] throttle_tau"] = params["propulsion"]["throttle_tau"]
+        key = min(lags, key=lags.get)
+        if self.dt >= LAG_STEPS * lags[key]:
+            raise ValueError(f"dt = {self.dt:g} s is too long for {key} = {lags[key]:g} s: RK4 "
+                             f"needs dt below {LAG_STEPS:g} × the shortest lag")
         if wind is None:
             wind = Wind()
         elif not isinstance(wind, Wind):
             raise TypeError(f"wind must be a Wind; got {type(wind).__name__}")
         self.wind = wind.for_batch(self.batch, self.dt)
+        if not isinstance(sensors, bool | np.bool_):
+            raise TypeError(f"sensors must be True or False; got {sensors!r}")
         self.sensors = Sensors(self.params, seed=seed, enabled=sensors, batch=self.batch)
         self._P = self.params.vector()
         self._rk4 = RK4(self.batch)
@@ -81,16 +122,45 @@ class Aircraft:
 
     def reset(self, state) -> None:
         """Place the aircraft (``state`` of shape (17,), all alike, or (N, 17)), restart the
-        clock, the wind and the sensors."""
+        clock, the wind and the sensors.
+
+        Raises
+        ------
+        ValueError
+            For a state of the wrong shape, non-finite or outside the envelope of the module
+            docstring (the message names the member, the column and the range).
+        """
         state = _checks.finite_array("state", state)
         if state.shape not in ((N_STATE,), (self.batch, N_STATE)):
             raise ValueError(f"state must have shape ({N_STATE},) or ({self.batch}, {N_STATE}); "
                              f"got {state.shape}")
-        self.X = np.array(np.broadcast_to(state, (self.batch, N_STATE)), dtype=float)
+        X = np.array(np.broadcast_to(state, (self.batch, N_STATE)), dtype=float)
+        self._check_envelope(X)
+        self.X = X
         self.time = 0.0
         self.wind.reset()
         self.sensors.reset()
         self._observe()
+
+    def _check_envelope(self, X: np.ndarray) -> None:
+        check_quaternions("state", X, QUATERNION_TOLERANCE)
+        speed = np.sqrt(np.sum(X[:, X_U: X_W + 1] ** 2, axis=1))
+        _refuse(speed > MAX_SPEED, speed, "the speed |(u, v, w)|",
+                f"at most {MAX_SPEED:g} m/s (the aerodynamics are incompressible)")
+        rates = X[:, X_P: X_R + 1]
+        _refuse(np.any(np.abs(rates) > MAX_RATE, axis=1), np.max(np.abs(rates), axis=1),
+                "a body rate p, q or r", f"at most {MAX_RATE:g} rad/s in magnitude")
+        height = -X[:, X_PD]
+        _refuse((height < 0.0) | (height > H_TOP), height, "the height -pd",
+                f"in [0, {H_TOP:g}] m (the centre of gravity above the runway, inside the "
+                f"modelled atmosphere)")
+        limits = self._P[P_LIM: P_LIM + 3] * (1.0 + 1e-9)
+        for col, name, lim in zip((X_ELEVATOR, X_AILERON, X_RUDDER), STATE_NAMES[13:16], limits,
+                                  strict=True):
+            _refuse(np.abs(X[:, col]) > lim, X[:, col], f"the {name} deflection",
+                    f"within its limit ±{lim:.6g} rad ([surfaces] {name}_limit_deg)")
+        thr = X[:, X_THROTTLE]
+        _refuse((thr < 0.0) | (thr > 1.0), thr, "the throttle", "in [0, 1]")
 
     def _observe(self) -> None:
         self._observed = False
@@ -99,15 +169,31 @@ class Aircraft:
     def step(self, commands) -> None:
         """Advance dt with ``commands`` (6,) for all or (N, 6), the columns ``C_*`` of
         :mod:`~aimc.uav.dynamics`: elevator, aileron, rudder (rad), throttle (0–1), brake
-        (0–1), nose-wheel steering (rad)."""
-        C = np.asarray(commands, dtype=float)
+        (0–1), nose-wheel steering (rad). Finite commands beyond their limits saturate.
+
+        Raises
+        ------
+        ValueError
+            For commands of the wrong shape or not finite (naming the member and column).
+        FloatingPointError
+            If a state turns non-finite all the same.
+        """
+        try:
+            C = np.asarray(commands, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"commands must be an array of real numbers; got "
+                            f"{commands!r}") from None
         if C.shape == (N_CMD,):
             C = np.broadcast_to(C, (self.batch, N_CMD))
         if C.shape != (self.batch, N_CMD):
             raise ValueError(f"commands must have shape ({N_CMD},) or ({self.batch}, {N_CMD}), "
                              f"the columns {', '.join(COMMAND_NAMES)}; got {C.shape}")
+        if not np.all(np.isfinite(C)):
+            k, j = (int(i) for i in np.argwhere(~np.isfinite(C))[0])
+            raise ValueError(f"commands must be finite; batch member {k}, column "
+                             f"{COMMAND_NAMES[j]!r} is {C[k, j]}")
         C = np.ascontiguousarray(C)
-        self.wind.step(self.height, self._obs[:, O_AIRSPEED])
+        self.wind.advance(self.height, self._obs[:, O_AIRSPEED])
         self._rk4.step(self.X, C, self.wind.ned, self.wind.gust, self._P, self.dt)
         self.time += self.dt
         if not np.all(np.isfinite(self.X)):
@@ -173,3 +259,10 @@ class Aircraft:
     def measure(self) -> dict[str, np.ndarray]:
         """One sample of the sensors (:mod:`aimc.uav.sensors`)."""
         return self.sensors.measure(self.signals)
+
+
+def _refuse(bad: np.ndarray, value: np.ndarray, what: str, allowed: str) -> None:
+    """A ValueError naming ``state``, the first member where ``bad`` holds and its value."""
+    if np.any(bad):
+        k = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"state: {what} of member {k} is {value[k]:.6g}; it must be {allowed}")

@@ -7,8 +7,9 @@ State of each aircraft (17 numbers, the ``X_*`` indices)::
     δe, δa, δr (rad) and throttle δT (0–1)
 
 Commands (``C_*``): δe, δa, δr, δT, the wheel brake (0–1) and the nose-wheel steering angle
-(rad, limited by the parameter file). The air moves with the wind in NED
-plus a gust in body axes, both held over a step.
+(rad, limited by the parameter file); a command beyond its limit saturates there, as the
+actuator would. The air moves with the wind in NED plus a gust in body axes, both held over a
+step.
 
 Forces and moments, in body axes:
 
@@ -40,6 +41,7 @@ from numba import njit, prange
 from .._jit import kernel
 from .atmosphere import RHO0, density_fast
 from .params import (
+    N_PARAMS,
     P_AERO_ON,
     P_AR,
     P_ASTALL,
@@ -121,6 +123,11 @@ N_OBS = 6
 N_GEAR = 3
 #: Below this airspeed (m/s) the aerodynamic angles are not defined and aerodynamics is off.
 MIN_AIRSPEED = 0.5
+#: The fastest speed (m/s) a state or trim may have: the aerodynamics are incompressible, and
+#: at the speed of sound at sea level they mean nothing.
+MAX_SPEED = 340.0
+#: The fastest body rate (rad/s, about any axis) a state may have: eight turns a second.
+MAX_RATE = 50.0
 
 
 @njit(cache=True, inline="always")
@@ -288,7 +295,8 @@ def _wheel(P, C, k, i, rx, ry, rz, depth, R, u, v, w, p, q, r, cx_h, cy_h, steer
         wx, wy = cs * cx_h - sn * cy_h, sn * cx_h + cs * cy_h
     v_roll = vn * wx + ve * wy
     v_side = -vn * wy + ve * wx
-    mu_x = P[P_MU_ROLL] + (P[P_MU_BRAKE] * C[k, C_BRAKE] if i > 0 else 0.0)
+    brake = min(max(C[k, C_BRAKE], 0.0), 1.0)
+    mu_x = P[P_MU_ROLL] + (P[P_MU_BRAKE] * brake if i > 0 else 0.0)
     f_roll = -mu_x * fn * v_roll / math.sqrt(v_roll * v_roll + slip2)
     f_side = -P[P_MU_SIDE] * fn * v_side / math.sqrt(v_side * v_side + slip2)
     fnn = f_roll * wx - f_side * wy
@@ -431,18 +439,69 @@ def integrate(X, C, W, Gust, P, h, stages, K):
             _rk4_update(X, K, k, h)
 
 
+def _batch_array(name: str, value, N: int | None, columns: int) -> np.ndarray:
+    """``value`` as a finite C-contiguous float array of shape (N, columns)."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be an array of real numbers; got {value!r}") from None
+    if arr.ndim != 2 or arr.shape[1] != columns or (N is not None and arr.shape[0] != N):
+        rows = "N" if N is None else str(N)
+        raise ValueError(f"{name} must have shape ({rows}, {columns}); got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        k, j = (int(i) for i in np.argwhere(~np.isfinite(arr))[0])
+        raise ValueError(f"{name} must be finite; member {k}, column {j} is {arr[k, j]}")
+    return np.ascontiguousarray(arr)
+
+
+def check_quaternions(name: str, X: np.ndarray, tolerance: float | None = None) -> None:
+    """Refuse states X (N, 17) whose quaternion q0..q3 has zero norm (or, with a
+    ``tolerance``, a norm further than that from 1), naming ``name`` and the entries."""
+    q = X[:, X_Q0: X_Q3 + 1]
+    norm = np.sqrt(np.sum(q * q, axis=1))
+    bad = ~(norm > 1e-12) if tolerance is None else ~(np.abs(norm - 1.0) <= tolerance)
+    if np.any(bad):
+        k = int(np.flatnonzero(bad)[0])
+        need = ("a non-zero norm" if tolerance is None else
+                f"norm 1 (within {tolerance:g}; euler_to_quaternion gives one)")
+        raise ValueError(f"{name}: the attitude quaternion q0..q3 (columns {X_Q0}–{X_Q3}) of "
+                         f"member {k} is {q[k].tolist()} with norm {norm[k]:.6g}; it must have "
+                         f"{need}")
+
+
 def derivatives(X, C, W, Gust, P) -> np.ndarray:
-    """ẋ (N, 17) at states X (N, 17) under commands C (N, 6), wind W and gusts (N, 3)."""
-    K = np.zeros((X.shape[0], 5, N_STATE))
-    integrate(np.ascontiguousarray(X, dtype=float), np.ascontiguousarray(C, dtype=float),
-              np.ascontiguousarray(W, dtype=float), np.ascontiguousarray(Gust, dtype=float), P,
-              0.0, 1, K)
+    """ẋ (N, 17) at states X (N, 17) under commands C (N, 6), wind W and gusts (N, 3), all
+    finite; P the parameter vector (:meth:`AircraftParams.vector`).
+
+    The quaternion of each state is used as given, as the stages of RK4 use theirs (a
+    non-unit one scales the rotation matrix by its squared norm); one of zero norm, which is
+    no attitude, is refused.
+
+    Raises
+    ------
+    ValueError
+        For a wrong shape, a non-finite entry or a zero quaternion (naming the argument, the
+        member and the entries).
+    """
+    X = _batch_array("X (state)", X, None, N_STATE)
+    N = X.shape[0]
+    C = _batch_array("C (commands)", C, N, N_CMD)
+    W = _batch_array("W (wind)", W, N, 3)
+    Gust = _batch_array("Gust", Gust, N, 3)
+    P = np.ascontiguousarray(P, dtype=float)
+    if P.shape != (N_PARAMS,):
+        raise ValueError(f"P must be a parameter vector of {N_PARAMS} numbers "
+                         f"(AircraftParams.vector()); got shape {P.shape}")
+    check_quaternions("state X", X)
+    K = np.zeros((N, 5, N_STATE))
+    integrate(X, C, W, Gust, P, 0.0, 1, K)
     return K[:, 0].copy()
 
 
 class RK4:
     """Classical fourth-order Runge–Kutta on the batch (:func:`integrate`), with the build
-    chosen for the batch size."""
+    chosen for the batch size. Unchecked, the hot path: :class:`~aimc.uav.Aircraft` checks
+    states and commands (a zero quaternion here divides by zero)."""
 
     def __init__(self, batch: int):
         self.batch = batch
@@ -487,9 +546,23 @@ def euler_to_quaternion(phi, theta, psi) -> np.ndarray:
                      cf * st * cp + sf * ct * sp, cf * ct * sp - sf * st * cp], axis=-1)
 
 
-def quaternion_to_euler(q) -> np.ndarray:
-    """3-2-1 Euler angles (φ, θ, ψ) in rad of quaternions q (..., 4)."""
+def _quaternions(q) -> np.ndarray:
+    """``q`` as a float array (..., 4) of quaternions with non-zero norms."""
     q = np.asarray(q, dtype=float)
+    if q.ndim == 0 or q.shape[-1] != 4:
+        raise ValueError(f"q must hold quaternions q0..q3 along its last axis; got shape "
+                         f"{q.shape}")
+    norm = np.sqrt(np.sum(q * q, axis=-1))
+    good = np.isfinite(norm) & (norm > 1e-12)
+    if not np.all(good):
+        bad = q[~good][0]
+        raise ValueError(f"q must be quaternions of finite, non-zero norm; got {bad.tolist()}")
+    return q
+
+
+def quaternion_to_euler(q) -> np.ndarray:
+    """3-2-1 Euler angles (φ, θ, ψ) in rad of unit quaternions q (..., 4)."""
+    q = _quaternions(q)
     q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     phi = np.arctan2(2 * (q0 * q1 + q2 * q3), 1 - 2 * (q1 * q1 + q2 * q2))
     theta = np.arcsin(np.clip(2 * (q0 * q2 - q3 * q1), -1.0, 1.0))
@@ -498,8 +571,8 @@ def quaternion_to_euler(q) -> np.ndarray:
 
 
 def rotation_matrices(q) -> np.ndarray:
-    """Body → NED rotation matrices (..., 3, 3) of quaternions (..., 4)."""
-    q = np.asarray(q, dtype=float)
+    """Body → NED rotation matrices (..., 3, 3) of unit quaternions (..., 4)."""
+    q = _quaternions(q)
     q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     return np.stack([
         np.stack([q0**2 + q1**2 - q2**2 - q3**2, 2 * (q1 * q2 - q0 * q3),

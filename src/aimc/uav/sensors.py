@@ -19,7 +19,7 @@ from numba import njit, uint64
 from .. import _checks
 from .dynamics import X_P, X_PD, X_PE, X_PN, X_Q, X_Q0, X_Q1, X_Q2, X_Q3, X_R, X_U, X_V, X_W, dcm
 from .params import AircraftParams
-from .wind import normal
+from .wind import check_seed, normal
 
 SIGNALS = ("q", "phi", "theta", "psi", "airspeed", "ground_speed", "height", "north", "east",
            "vn", "ve", "vd", "p", "r")
@@ -101,12 +101,14 @@ class Sensors:
 
     def __init__(self, params: AircraftParams, seed: int = 0, enabled: bool = True, *,
                  batch: int | None = None):
+        if not isinstance(enabled, bool | np.bool_):
+            raise TypeError(f"enabled must be True or False; got {enabled!r}")
         s = params["sensors"]
         self.noise = np.array([s[f"{_KEY[n]}_noise"] for n in SIGNALS]) * float(enabled)
         self.bias = np.array([s[f"{_KEY[n]}_bias"] for n in SIGNALS]) * float(enabled)
-        self.seed = _checks.integer("seed", seed, minimum=0)
         self.batch = None if batch is None else _checks.integer("batch", batch, minimum=1)
         n = 1 if self.batch is None else self.batch
+        self.seed = check_seed(seed, n)
         self._seeds = (self.seed + np.arange(n)).astype(np.uint64)
         self._buf = np.zeros((n, N_SIGNALS))
         self.reset()
@@ -121,6 +123,8 @@ class Sensors:
         shape = (N_SIGNALS,) if self.batch is None else (self.batch, N_SIGNALS)
         if np.shape(true) != shape:
             raise ValueError(f"true must have shape {shape}; got {np.shape(true)}")
+        if not np.all(np.isfinite(true)):
+            raise ValueError("true must be finite")
         values = true
         if np.any(self.noise):
             _noise(self._seeds, self._step, N_SIGNALS, self._buf)

@@ -25,12 +25,13 @@ import numpy as np
 from scipy import optimize
 
 from .. import _checks
-from .atmosphere import density
+from .atmosphere import check_height, density
 from .dynamics import (
     C_AILERON,
     C_ELEVATOR,
     C_RUDDER,
     C_THROTTLE,
+    MAX_SPEED,
     N_CMD,
     N_STATE,
     X_AILERON,
@@ -80,7 +81,11 @@ def _commands(ctrl) -> np.ndarray:
 
 
 def z_rates(params: AircraftParams, z, ctrl, P=None) -> np.ndarray:
-    """ż of the nonlinear model (still air, no gear), in the variables of :data:`Z_NAMES`."""
+    """ż of the nonlinear model (still air, no gear), in the variables of :data:`Z_NAMES`
+    (V > 0, |β| < 90°, |θ| < 90°, where the variables are defined)."""
+    if not (z[0] > 0.0 and abs(z[2]) < math.pi / 2 and abs(z[7]) < math.pi / 2):
+        raise ValueError(f"z must have V > 0, |beta| < 90° and |theta| < 90°; got V = {z[0]}, "
+                         f"beta = {z[2]}, theta = {z[7]}")
     P = params.with_switches(gear=False).vector() if P is None else P
     X = full_state(z, ctrl)[None, :]
     zero = np.zeros((1, 3))
@@ -137,37 +142,106 @@ class TrimPoint:
                 "elevator_deg": math.degrees(self.elevator)}
 
 
-def stall_speed(params: AircraftParams, altitude: float = 0.0) -> tuple[float, float, float]:
-    """(stall speed m/s, CLmax, α at CLmax rad) of the lift curve at ``altitude``."""
+#: Step of the stall search (rad): 0.01°.
+STALL_STEP = math.radians(40.0) / 4000
+#: The stall search covers 0 to 90° (the lift curve of the blend is defined at every angle;
+#: past 90° the flow is reversed).
+STALL_SEARCH_DEG = 90.0
+
+
+def _params(params) -> AircraftParams:
+    """``params`` (default: the shipped aircraft), checked to be an AircraftParams."""
+    if params is None:
+        return load_params()
+    if not isinstance(params, AircraftParams):
+        raise TypeError(f"params must be an AircraftParams (from load_params); got "
+                        f"{type(params).__name__}")
+    return params
+
+
+def lift_curve(params: AircraftParams, alpha) -> np.ndarray:
+    """CL of the stall blend (:func:`~aimc.uav.dynamics.lift_drag`) at angles of attack
+    ``alpha`` (rad, 1-D)."""
     P = params.vector()
-    alphas = np.linspace(0.0, math.radians(40.0), 4001)
     c0 = stall_constant(P)
-    cl = np.array([lift_drag(a, math.sin(a), math.cos(a), P, c0)[0] for a in alphas])
-    i = int(np.argmax(cl))
-    v = math.sqrt(2.0 * params.weight / (density(altitude) * params["geometry"]["wing_area"]
-                                         * cl[i]))
-    return v, float(cl[i]), float(alphas[i])
+    return np.array([lift_drag(a, math.sin(a), math.cos(a), P, c0)[0] for a in alpha])
 
 
-def trim(params: AircraftParams | None = None, airspeed: float = 45.0, gamma: float = 0.0,
-         altitude: float = 0.0) -> TrimPoint:
-    """Trim for steady wings-level flight at ``airspeed`` (m/s), flight-path angle ``gamma``
-    (rad, negative descending) and ``altitude`` (m) in still air.
+def stall_speed(params: AircraftParams | None = None,
+                altitude: float = 0.0) -> tuple[float, float, float]:
+    """(stall speed m/s, CLmax, α at CLmax rad) of the lift curve at ``altitude`` (m).
+
+    The stall is the first maximum of CL(α) above α = 0, searched in steps of 0.01° up to 90°
+    (beyond it the blend is flat-plate lift: deep stall, not flight). The stall speed is
+    √(2 W/(ρ S CLmax)).
 
     Raises
     ------
     ValueError
-        If the airspeed is at or below the stall speed, or the condition needs more than full
-        throttle, less than idle, or more elevator than the limit.
+        If CL(α) has no maximum inside (0°, 90°) — it falls from α = 0 (the wing is stalled at
+        zero incidence) or rises all the way to 90° — naming the ``[aero]`` keys of the stall
+        blend; or if the altitude is outside the modelled atmosphere.
     """
-    params = params or load_params()
+    params = _params(params)
+    h = check_height("altitude", altitude)
+    n = round(math.radians(STALL_SEARCH_DEG) / STALL_STEP)
+    alphas = np.arange(n + 1) * STALL_STEP
+    cl = lift_curve(params, alphas)
+    rising = np.diff(cl) > 0
+    a = params["aero"]
+    keys = (f"[aero] CL0 = {a['CL0']:g}, CLalpha = {a['CLalpha']:g}, alpha_stall_deg = "
+            f"{a['alpha_stall_deg']:g}, stall_sharpness = {a['stall_sharpness']:g}")
+    if not rising[0]:
+        raise ValueError(f"no stall: the lift coefficient falls from α = 0 (CL = {cl[0]:.3g}), "
+                         f"the wing is stalled at zero incidence; check {keys}")
+    falls = np.flatnonzero(~rising)
+    if falls.size == 0:
+        raise ValueError(f"no stall: the lift coefficient rises all the way to α = "
+                         f"{STALL_SEARCH_DEG:g}° (CL = {cl[-1]:.3g}) and has no maximum inside; "
+                         f"check {keys}")
+    i = int(falls[0])
+    if cl[i] <= 0:
+        raise ValueError(f"no stall: the first maximum of the lift coefficient, at α = "
+                         f"{math.degrees(alphas[i]):.2f}°, is CL = {cl[i]:.3g} ≤ 0; check {keys}")
+    v = math.sqrt(2.0 * params.weight / (density(h) * params["geometry"]["wing_area"] * cl[i]))
+    return v, float(cl[i]), float(alphas[i])
+
+
+def _where(V: float, gamma: float, h: float) -> str:
+    return f"{V:g} m/s, γ = {math.degrees(gamma):.2f}°, altitude {h:g} m"
+
+
+def trim(params: AircraftParams | None = None, airspeed: float = 45.0, gamma: float = 0.0,
+         altitude: float = 0.0) -> TrimPoint:
+    """Trim for steady wings-level flight at ``airspeed`` (m/s, at most :data:`MAX_SPEED`),
+    flight-path angle ``gamma`` (rad in [−π/4, π/4], negative descending) and ``altitude``
+    (m, inside the modelled atmosphere) in still air.
+
+    The unknowns α, δe and δT are solved within bounds: α from −10° to the stall, δe within
+    the elevator limit, δT within ±5 (so that a condition beyond full throttle or idle is
+    recognised as such).
+
+    Raises
+    ------
+    ValueError
+        For an argument outside its range; or, naming the condition (airspeed, γ, altitude)
+        and the likely cause, if no trim exists: the airspeed is at or below the stall speed,
+        the condition needs more than full throttle or less than idle, more elevator than
+        ``[surfaces] elevator_limit_deg`` allows, or an angle of attack outside −10° to the
+        stall.
+    """
+    params = _params(params)
     V = _checks.positive("airspeed", airspeed)
+    if V > MAX_SPEED:
+        raise ValueError(f"airspeed must be at most {MAX_SPEED:g} m/s (the aerodynamic model is "
+                         f"incompressible); got {V:g}")
     gamma = _checks.in_range("gamma", gamma, -math.pi / 4, math.pi / 4)
-    h = _checks.real("altitude", altitude)
+    h = check_height("altitude", altitude)
+    where = _where(V, gamma, h)
     P = params.with_switches(gear=False).vector()
     vs, _, alpha_max = stall_speed(params, h)
     if V <= vs:
-        raise ValueError(f"no trim at {V:g} m/s: the stall speed at {h:g} m is {vs:.1f} m/s")
+        raise ValueError(f"no trim at {where}: the stall speed at {h:g} m is {vs:.1f} m/s")
     lim = P[P_LIM]
 
     def residual(x):
@@ -176,29 +250,61 @@ def trim(params: AircraftParams | None = None, airspeed: float = 45.0, gamma: fl
         zd = z_rates(params, z, np.array([de, 0.0, 0.0, dt]), P)
         return np.array([zd[0], zd[1] * V, zd[4]])  # V̇, V α̇ (≈ normal acceleration), q̇
 
-    # throttle may leave [0, 1] here so that an impossible condition is recognised as such
-    lo = np.array([-math.radians(10.0), -lim, -5.0])
-    hi = np.array([min(alpha_max, P[P_ASTALL]), lim, 5.0])
-    sol = optimize.least_squares(residual, x0=np.array([0.05, -0.05, 0.3]), bounds=(lo, hi),
-                                 xtol=1e-14, ftol=1e-14, gtol=1e-14)
-    a, de, dt = sol.x
-    res = float(np.max(np.abs(residual(sol.x))))
-    where = f"{V:g} m/s, γ = {math.degrees(gamma):.2f}°, {h:g} m"
-    if res > 1e-6:
-        raise ValueError(f"no trim at {where}: the solver stops {res:.2g} m/s² short "
-                         f"(α = {math.degrees(a):.1f}°, δe = {math.degrees(de):.1f}°, "
-                         f"δT = {dt:.2f})")
+    def solve(elevator_limit):
+        lo = np.array([-math.radians(10.0), -elevator_limit, -5.0])
+        hi = np.array([min(alpha_max, P[P_ASTALL]), elevator_limit, 5.0])
+        # the usual start, moved inside the bounds when they are narrow (scipy refuses a start
+        # outside them)
+        margin = 0.01 * (hi - lo)
+        x0 = np.clip(np.array([0.05, -0.05, 0.3]), lo + margin, hi - margin)
+        sol = optimize.least_squares(residual, x0=x0, bounds=(lo, hi), xtol=1e-14, ftol=1e-14,
+                                     gtol=1e-14)
+        return sol.x, float(np.max(np.abs(residual(sol.x)))), lo, hi
+
+    x, res, lo, hi = solve(lim)
+    a, de, dt = x
+    if res > 1e-6 or abs(de) >= lim * (1 - 1e-9):
+        raise ValueError(_no_trim(where, x, res, lo, hi, solve, params))
     if dt > 1.0:
         raise ValueError(f"no trim at {where}: it needs throttle {dt:.2f} > 1 (full power)")
     if dt < 0.0:
         raise ValueError(f"no trim at {where}: even idle gives too much thrust "
                          f"(it would need throttle {dt:.2f}); descend more steeply or slower")
-    if abs(de) >= lim * (1 - 1e-9):
-        raise ValueError(f"no trim at {where}: the elevator would exceed its limit")
     z = np.array([V, a, 0.0, 0.0, 0.0, 0.0, 0.0, a + gamma, 0.0, h])
     ctrl = np.array([de, 0.0, 0.0, dt])
     return TrimPoint(V, gamma, h, float(a), float(a + gamma), float(de), float(dt), z, ctrl,
                      full_state(z, ctrl), res)
+
+
+def _no_trim(where, x, res, lo, hi, solve, params) -> str:
+    """Why the trim at ``where`` failed, from the bounds the solution ``x`` sits on."""
+    a, de, dt = x
+    lim_deg = params["surfaces"]["elevator_limit_deg"]
+    at_lo = x <= lo + 1e-9 * np.maximum(1.0, np.abs(lo))
+    at_hi = x >= hi - 1e-9 * np.maximum(1.0, np.abs(hi))
+    if at_lo[1] or at_hi[1]:
+        # what the condition needs with the elevator free (up to 90°)
+        wide, wide_res, *_ = solve(math.pi / 2)
+        need = (f"it needs δe = {math.degrees(wide[1]):.1f}°" if wide_res <= 1e-6
+                else "no elevator deflection up to 90° trims it")
+        return (f"no trim at {where}: the aircraft cannot trim there with [surfaces] "
+                f"elevator_limit_deg = {lim_deg:g}°: {need} (the elevator stops at its limit, "
+                f"{res:.2g} m/s² short)")
+    if at_hi[2]:
+        return (f"no trim at {where}: it needs throttle above {hi[2]:g} (full power is 1); "
+                f"the thrust ([propulsion] static_thrust) is far too small for it")
+    if at_lo[2]:
+        return (f"no trim at {where}: even idle gives too much thrust (it would need throttle "
+                f"below {lo[2]:g}); descend more steeply or slower")
+    if at_hi[0]:
+        return (f"no trim at {where}: it needs an angle of attack beyond the stall "
+                f"(α = {math.degrees(hi[0]):.1f}°); fly faster")
+    if at_lo[0]:
+        return (f"no trim at {where}: it needs an angle of attack below "
+                f"{math.degrees(lo[0]):.0f}°; fly slower or check the [aero] lift coefficients")
+    return (f"no trim at {where}: the solver stops {res:.2g} m/s² short (α = "
+            f"{math.degrees(a):.1f}°, δe = {math.degrees(de):.1f}°, δT = {dt:.2f}); the "
+            f"[aero] lift and pitching-moment coefficients may admit no equilibrium there")
 
 
 @dataclass(frozen=True)
@@ -234,8 +340,21 @@ class LinearModel:
 
 def linearize(point: TrimPoint, params: AircraftParams | None = None,
               rel_step: float = 1e-6) -> LinearModel:
-    """Central-difference Jacobians of :func:`z_rates` at a trim point."""
-    params = params or load_params()
+    """Central-difference Jacobians of :func:`z_rates` at a trim point, each variable
+    perturbed by ``rel_step`` × max(1, |value|) (``rel_step`` in (0, 0.01]).
+
+    Raises
+    ------
+    TypeError
+        If ``point`` is not a :class:`TrimPoint` or ``params`` not an AircraftParams.
+    ValueError
+        For a step outside its range or a point outside the modelled atmosphere.
+    """
+    if not isinstance(point, TrimPoint):
+        raise TypeError(f"point must be a TrimPoint (from trim); got {type(point).__name__}")
+    params = _params(params)
+    rel_step = _checks.in_range("rel_step", rel_step, 0.0, 0.01, low_open=True)
+    check_height("point.altitude", point.altitude)
     P = params.with_switches(gear=False).vector()
     z0, u0 = point.z, point.ctrl
     A = np.zeros((10, 10))

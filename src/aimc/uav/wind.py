@@ -42,6 +42,22 @@ KT = 0.514444
 W20 = {"none": 0.0, "light": 15.0 * KT, "moderate": 30.0 * KT, "severe": 45.0 * KT}
 Z0_FT = 0.15
 SQRT3 = math.sqrt(3.0)
+#: The strongest mean wind allowed (m/s), above the strongest gust measured at the surface
+#: (113 m/s, Barrow Island, 1996).
+MAX_WIND = 150.0
+#: Allowed time steps (s) of a Wind (and of the Aircraft that own one).
+DT_RANGE = (1e-6, 1.0)
+#: Allowed update rates of the turbulence filters (Hz).
+RATE_RANGE = (0.01, 1e4)
+
+
+def check_seed(seed, members: int) -> int:
+    """``seed`` as an int whose members seed, …, seed + members − 1 fit in 63 bits."""
+    seed = _checks.integer("seed", seed, minimum=0)
+    if seed + members - 1 >= 2**63:
+        raise ValueError(f"seed must be an integer in [0, 2**63 - {members}] (one 63-bit seed "
+                         f"for each of the {members} members); got {seed}")
+    return seed
 
 _GOLDEN = uint64(0x9E3779B97F4A7C15)
 _M1 = uint64(0xBF58476D1CE4E5B9)
@@ -137,20 +153,20 @@ class Wind:
     Parameters
     ----------
     mean : (3,) array_like, default (0, 0, 0)
-        Wind vector in NED (m/s), e.g. the paper's (6, 10, 0).
+        Wind vector in NED (m/s), e.g. the paper's (6, 10, 0); at most :data:`MAX_WIND` m/s.
     turbulence : {"none", "light", "moderate", "severe"}, default "none"
     shear : bool, default False
         Scale the mean wind with height (the mean then applies at 20 ft).
     seed : int, default 0
-        Member i draws turbulence with seed ``seed + i``.
+        Member i draws turbulence with seed ``seed + i`` (all below 2**63).
     rate : float, default 25.0
-        Update rate of the turbulence filters (Hz); a step shorter than 1/rate updates them
-        every ``round(1/(rate dt))`` steps.
+        Update rate of the turbulence filters (Hz, in [0.01, 1e4]); a step shorter than
+        1/rate updates them every ``round(1/(rate dt))`` steps.
     batch : int or None, default None
         Number of members. ``None``: one member with unbatched shapes — ``ned`` and ``gust``
         of shape (3,), ``step`` with scalar height and airspeed; an int N: (N, 3) and (N,).
     dt : float, default 0.01
-        Time between calls of :meth:`step` (s).
+        Time between calls of :meth:`step` (s, in [1e-6, 1]).
 
     Attributes
     ----------
@@ -166,14 +182,23 @@ class Wind:
         self.mean = _checks.finite_array("mean", mean, ndim=1)
         if self.mean.shape != (3,):
             raise ValueError(f"mean must be a NED vector of 3 numbers; got {self.mean.shape}")
+        speed = float(np.linalg.norm(self.mean))
+        if speed > MAX_WIND:
+            raise ValueError(f"mean must be a wind of at most {MAX_WIND:g} m/s; got "
+                             f"{self.mean.tolist()} ({speed:.4g} m/s)")
+        if not isinstance(turbulence, str):
+            raise TypeError(f"turbulence must be one of {', '.join(map(repr, W20))}; got "
+                            f"{turbulence!r}")
         self.turbulence = _checks.choice("turbulence", turbulence, tuple(W20))
         self.w20 = W20[self.turbulence]
+        if not isinstance(shear, bool | np.bool_):
+            raise TypeError(f"shear must be True or False; got {shear!r}")
         self.shear = bool(shear)
-        self.seed = _checks.integer("seed", seed, minimum=0)
-        self.rate = _checks.positive("rate", rate)
         self.batch = None if batch is None else _checks.integer("batch", batch, minimum=1)
-        self.dt = _checks.positive("dt", dt)
         n = 1 if self.batch is None else self.batch
+        self.seed = check_seed(seed, n)
+        self.rate = _checks.in_range("rate", rate, *RATE_RANGE)
+        self.dt = _checks.in_range("dt", dt, *DT_RANGE)
         self._every = max(1, round(1.0 / (self.rate * self.dt)))
         self._S = np.zeros((n, 5))
         self._seeds = (self.seed + np.arange(n)).astype(np.uint64)
@@ -204,9 +229,34 @@ class Wind:
         Parameters
         ----------
         height, airspeed : float or ndarray (N,)
-            Height above the runway (m) and airspeed (m/s) of each member, which set the Dryden
-            scales (scalars when ``batch`` is None).
+            Height above the runway (m) and airspeed (m/s, ≥ 0) of each member, which set the
+            Dryden scales (scalars when ``batch`` is None); finite.
         """
+        height = self._signal("height", height)
+        airspeed = self._signal("airspeed", airspeed)
+        if np.any(airspeed < 0.0):
+            raise ValueError(f"airspeed must be >= 0; got {airspeed.tolist()[:10]}")
+        self.advance(height, airspeed)
+
+    def _signal(self, name: str, value) -> np.ndarray:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"{name} must be a number or an array of numbers; got "
+                            f"{value!r}") from None
+        n = 1 if self.batch is None else self.batch
+        shapes = ((), (1,)) if self.batch is None else ((n,),)
+        if arr.shape not in shapes:
+            want = "a number" if self.batch is None else f"shape ({n},)"
+            raise ValueError(f"{name} must be {want} (batch={self.batch}); got shape "
+                             f"{arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} must be finite; got {arr.tolist()}")
+        return np.ascontiguousarray(arr.reshape(n))
+
+    def advance(self, height: np.ndarray, airspeed: np.ndarray) -> None:
+        """:meth:`step` unchecked, the hot path: ``height`` and ``airspeed`` float arrays
+        (N,) (N = 1 when ``batch`` is None), finite, the airspeed ≥ 0."""
         if self.batch is None:
             height = np.reshape(np.asarray(height, dtype=float), (1,))
             airspeed = np.reshape(np.asarray(airspeed, dtype=float), (1,))
