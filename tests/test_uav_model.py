@@ -162,7 +162,7 @@ def test_nonfinite_state_is_reported():
                                          r"'elevator' is nan"):
         ac.step(cmd)
     ac.X[1, X_U] = np.nan  # a state corrupted from outside stops the run
-    with pytest.raises(FloatingPointError, match=r"non-finite at t = 0.010 s: batch member 1, state"):
+    with pytest.raises(FloatingPointError, match=r"t = 0.010 s: batch member 1, state"):
         ac.step(CMD)
     with pytest.raises(ValueError, match=r"state must contain only finite"):
         ac.reset(np.full(N_STATE, np.nan))
@@ -284,3 +284,192 @@ def test_wind_from_the_side_gives_the_sideslip_derivatives_at_sin_beta_1():
     assert xdot[X_V] == pytest.approx(qs * a["CYbeta"] / PARAMS.mass, rel=1e-3)
     assert xdot[X_P] == pytest.approx(qs * g["span"] * a["Clbeta"] / inertia[0, 0], rel=1e-3)
     assert xdot[X_R] == pytest.approx(qs * g["span"] * a["Cnbeta"] / inertia[2, 2], rel=1e-3)
+
+
+SHIPPED = (__import__("importlib").resources.files("aimc.data") / "uav200.toml").read_text()
+
+
+def _load(tmp_path, text):
+    path = tmp_path / "aircraft.toml"
+    path.write_text(text)
+    return load_params(path)
+
+
+@pytest.mark.parametrize(("old", "new", "match"), [
+    ("elevator_limit_deg = 25.0", "elevator_limit_deg = 720.0",
+     r"\[surfaces\] elevator_limit_deg must lie in \(0, 90\]; got 720"),
+    ("aileron_tau = 0.05", "aileron_tau = 0.0", r"\[surfaces\] aileron_tau must lie in \[0.0001"),
+    ("throttle_tau = 0.5", "throttle_tau = -1", r"\[propulsion\] throttle_tau must lie in"),
+    ("span = 6.51", "span = 0.0", r"\[geometry\] span must lie in \(0, 100\]"),
+    ("mu_side = 0.8", "mu_side = -0.1", r"\[gear\] mu_side must lie in \[0, 2\]"),
+    ("alpha_stall_deg = 14.0", "alpha_stall_deg = 90.0",
+     r"\[aero\] alpha_stall_deg must lie in \(0, 90\)"),
+    ("CLalpha = 5.61", "CLalpha = -5.61", r"\[aero\] CLalpha must lie in \(0, 20\]"),
+    ("q_noise = 0.002", "q_noise = 1e300", r"\[sensors\] q_noise must lie in \[0, 10\]"),
+    ("Rx = 0.25", "Rx = 0.9", r"\[mass\] Rx, Ry, Rz, Ixz, mass, fuselage_length and \[geometry\] "
+                              r"span give principal moments .* break the triangle inequality"),
+    ("Rz = 0.39", "Rz = 0.05", r"Rx, Ry, Rz.* the largest, 132.4, must not exceed the sum of "
+                               r"the other two, 119"),
+    ("chord = 0.54", "chord = 5.4", r"\[geometry\] chord = 5.4 m is 11.3 × the mean geometric"),
+    ("wing_area = 3.11", "wing_area = 0.5",
+     r"\[geometry\] span and wing_area give an aspect ratio b²/S = 84.76"),
+    ("alpha_stall_deg = 14.0\nstall_sharpness = 50.0",
+     "alpha_stall_deg = 30.0\nstall_sharpness = 1000.0",
+     r"\[aero\] stall_sharpness × alpha_stall_deg \(in rad\) = 523.6 must be at most 300"),
+    ("nose = [1.2, 0.0, 0.55]", "nose = [1.2, 0.0, -0.55]",
+     r"\[gear\] nose: z must lie in \(0, 20\] m \(below the centre of gravity\)"),
+    ("nose = [1.2, 0.0, 0.55]", "nose = [-1.2, 0.0, 0.55]",
+     r"\[gear\] nose must be ahead of the centre of gravity"),
+    ("left_main = [-0.25, -0.8, 0.55]", "left_main = [-0.25, 0.8, 0.55]",
+     r"\[gear\] left_main must lie on the left"),
+    ("left_main = [-0.25, -0.8, 0.55]\nright_main = [-0.25, 0.8, 0.55]",
+     "left_main = [0.5, -0.8, 0.55]\nright_main = [0.5, 0.8, 0.55]",
+     r"the centre of gravity \(x = y = 0\) must lie inside the triangle"),
+    # badly shaped values
+    ("nose = [1.2, 0.0, 0.55]", "nose = [[1, 2], [3]]",
+     r"\[gear\] nose must be a list of three numbers \(x, y, z in m\); got \[\[1, 2\], \[3\]\]"),
+    ("nose = [1.2, 0.0, 0.55]", 'nose = [1.2, "0", 0.55]',
+     r"\[gear\] nose must be a list of three"),
+    ("nose = [1.2, 0.0, 0.55]", "nose = 1.2", r"\[gear\] nose must be a list of three"),
+    ("mass = 200.0", "mass = [200.0]", r"\[mass\] mass must be a number; got \[200.0\]"),
+    ("mass = 200.0", 'mass = "200"', r"\[mass\] mass must be a number; got '200'"),
+    ("mass = 200.0", "mass = true", r"\[mass\] mass must be a number; got True"),
+    ("mass = 200.0", "mass = {value = 200.0}", r"\[mass\] mass must be a number; got \{"),
+    ("mass = 200.0", "mass = nan", r"\[mass\] mass must be finite; got nan"),
+    ("mass = 200.0", "mass = " + "9" * 400, r"\[mass\] mass must be a number of floating-point "
+                                            r"size; got 9999.*\.\.\.$"),
+])
+def test_nonphysical_or_badly_shaped_values_are_refused_naming_the_keys(tmp_path, old, new,
+                                                                        match):
+    text = SHIPPED
+    for o, n in zip(old.split("\n"), new.split("\n"), strict=True):  # one key per line
+        assert o in text
+        text = text.replace(o, n, 1)
+    with pytest.raises(ValueError, match=match):
+        _load(tmp_path, text)
+
+
+def test_badly_shaped_sections_and_paths_are_refused(tmp_path):
+    start = SHIPPED.index("[geometry]")
+    end = SHIPPED.index("[aero]")
+    text = "geometry = 1\n" + SHIPPED[:start] + SHIPPED[end:]
+    with pytest.raises(ValueError, match=r"\[geometry\] in .* must be a table of keys "
+                                         r"\(wing_area, span, chord\); got geometry = 1"):
+        _load(tmp_path, text)
+    with pytest.raises(ValueError, match=r"params file .* is a directory, not a TOML file"):
+        load_params(tmp_path)
+    with pytest.raises(TypeError, match=r"path must be a file name"):
+        load_params(3.0)
+    (tmp_path / "binary.toml").write_bytes(b"\xff\xfe\x00")
+    with pytest.raises(ValueError, match="is not a UTF-8 text file"):
+        load_params(tmp_path / "binary.toml")
+    with pytest.raises(TypeError, match=r"\[aero\] must be a dict"):
+        PARAMS.with_values(aero=0.5)
+
+
+def test_unusual_but_physical_values_stay_allowed(tmp_path):
+    unusual = {"Cmalpha = -2.74": "Cmalpha = 0.3",  # statically unstable
+               "Cmq = -38.21": "Cmq = 2.0", "Ixz = 0.0": "Ixz = 10.0",
+               "mu_brake = 0.5": "mu_brake = 0.0", "main_damping = 1600.0": "main_damping = 0",
+               "mass = 200.0": "mass = 200"}
+    text = SHIPPED
+    for old, new in unusual.items():
+        text = text.replace(old, new)
+    p = _load(tmp_path, text)
+    assert p["aero"]["Cmalpha"] == 0.3 and p["aero"]["Cmq"] == 2.0 and p.mass == 200.0
+
+
+def test_the_shipped_file_states_every_keys_range():
+    import re
+
+    from aimc.uav.params import POINT_RANGES, POINTS, RANGES
+
+    stated = {}
+    for line in SHIPPED.splitlines():
+        m = re.match(r"^(\w+) = [^#]*#(.*)$", line)
+        if m:
+            stated[m.group(1)] = m.group(2)
+    assert set(stated) == set(RANGES)  # every scalar key has its comment
+    for key, allowed in RANGES.items():
+        assert f"in {allowed}" in stated[key], key
+    for axis, allowed in POINT_RANGES.items():
+        assert f"{axis} in {allowed}" in SHIPPED
+    assert all(f"\n{k} = [" in SHIPPED for k in POINTS)
+    # and the shipped values lie inside them, away from the ends
+    for section in PARAMS.values.values():
+        for key, value in section.items():
+            if key in RANGES:
+                assert value in RANGES[key], key
+
+
+def test_a_state_without_an_attitude_is_refused():
+    from aimc.uav.dynamics import derivatives, quaternion_to_euler, rotation_matrices
+
+    ac = Aircraft(PARAMS, batch=2)
+    X = np.tile(LANDING.state, (2, 1))
+    X[1, 6:10] = 0.0
+    with pytest.raises(ValueError, match=r"state: the attitude quaternion q0..q3 \(columns 6–9\) "
+                                         r"of member 1 is \[0.0, 0.0, 0.0, 0.0\] with norm 0"):
+        ac.reset(X)
+    X[1, 6:10] = [0.3, -0.2, 1.0, 0.0]  # Euler angles where the quaternion belongs
+    with pytest.raises(ValueError, match=r"member 1 .* norm 1.063\d*; it must have norm 1 \(within "
+                                         r"1e-06; euler_to_quaternion gives one\)"):
+        ac.reset(X)
+    X[1, 6:10] = [0.0, 0.0, 0.0, 0.0]
+    zero = np.zeros((2, 3))
+    with pytest.raises(ValueError, match=r"state X: the attitude quaternion q0..q3 .* member 1 "
+                                         r".* must have a non-zero norm"):
+        derivatives(X, np.zeros((2, 6)), zero, zero, PARAMS.vector())
+    X[1, 6:10] = 2 * LANDING.state[6:10]  # non-unit: used as given, as in the RK4 stages
+    assert np.all(np.isfinite(derivatives(X, np.zeros((2, 6)), zero, zero, PARAMS.vector())))
+    with pytest.raises(ValueError, match=r"C \(commands\) must have shape \(2, 6\)"):
+        derivatives(X, np.zeros((1, 6)), zero, zero, PARAMS.vector())
+    for f in (quaternion_to_euler, rotation_matrices):
+        with pytest.raises(ValueError, match=r"q must be quaternions of finite, non-zero norm"):
+            f(np.zeros(4))
+
+
+@pytest.mark.parametrize(("column", "value", "match"), [
+    (X_U, 400.0, r"state: the speed \|\(u, v, w\)\| of member 0 is 400.* at most 340 m/s"),
+    (X_Q, -60.0, r"a body rate p, q or r of member 0 is 60; it must be at most 50 rad/s"),
+    (X_PD, 1.0, r"the height -pd of member 0 is -1; it must be in \[0, 32000\] m"),
+    (X_PD, -40000.0, r"the height -pd of member 0 is 40000"),
+    (13, 0.5, r"the elevator deflection of member 0 is 0.5; it must be within its limit "
+              r"±0.436332 rad \(\[surfaces\] elevator_limit_deg\)"),
+    (16, 1.5, r"the throttle of member 0 is 1.5; it must be in \[0, 1\]"),
+])
+def test_states_outside_the_envelope_are_refused(column, value, match):
+    X = LANDING.state.copy()
+    X[column] = value
+    with pytest.raises(ValueError, match=match):
+        Aircraft(PARAMS).reset(X)
+
+
+def test_commands_beyond_their_limits_saturate():
+    # an elevator, throttle and brake commanded far past their stops act as at the stops
+    ground = np.zeros(N_STATE)
+    ground[6], ground[X_PD], ground[X_U] = 1.0, -0.5, 10.0
+    runs = []
+    for cmd in ([1e6, 0, 0, 1e6, 1e6, 1e6], [math.radians(25.0), 0, 0, 1.0, 1.0,
+                                              math.radians(15.0)]):
+        ac = Aircraft(PARAMS, dt=0.005)
+        ac.reset(ground)
+        fly(ac, 0.5, np.array(cmd, dtype=float))
+        runs.append(ac.X.copy())
+    np.testing.assert_array_equal(runs[0], runs[1])
+    with pytest.raises(TypeError, match="commands must be an array of real numbers"):
+        Aircraft(PARAMS).step(["a"] * 6)
+
+
+def test_aircraft_arguments_are_checked():
+    with pytest.raises(ValueError, match=r"dt = 0.2 s is too long for \[surfaces\] elevator_tau "
+                                         r"= 0.05 s: RK4 needs dt below 2.5"):
+        Aircraft(PARAMS, dt=0.2)
+    with pytest.raises(ValueError, match=r"dt must lie in \[1e-06, 1.0\]"):
+        Aircraft(PARAMS, dt=1e-9)
+    with pytest.raises(TypeError, match="params must be an AircraftParams"):
+        Aircraft({"mass": 200.0})
+    with pytest.raises(ValueError, match=r"seed must be an integer in \[0, 2\*\*63 - 4\]"):
+        Aircraft(PARAMS, batch=4, seed=2**63 - 2)
+    with pytest.raises(TypeError, match="sensors must be True or False"):
+        Aircraft(PARAMS, sensors="no")

@@ -109,3 +109,94 @@ def test_stall_speed_and_trim_refusals():
         trim(PARAMS, 45.0, math.radians(20.0), 30.0)
     with pytest.raises(ValueError, match="airspeed must be > 0"):
         trim(PARAMS, -1.0)
+
+
+def _beard_mclain_cl(alpha, a):
+    """CL of Beard & McLain's stall blend (Small Unmanned Aircraft, eq. 4.9), written out."""
+    M, a0 = a["stall_sharpness"], math.radians(a["alpha_stall_deg"])
+    sigma = ((1 + math.exp(-M * (alpha - a0)) + math.exp(M * (alpha + a0)))
+             / ((1 + math.exp(-M * (alpha - a0))) * (1 + math.exp(M * (alpha + a0)))))
+    flat = 2 * math.copysign(1.0, alpha) * math.sin(alpha) ** 2 * math.cos(alpha)
+    return (1 - sigma) * (a["CL0"] + a["CLalpha"] * alpha) + sigma * flat
+
+
+@pytest.mark.parametrize("changes", [{}, {"alpha_stall_deg": 50.0, "CLalpha": 2.0},
+                                     {"alpha_stall_deg": 75.0, "CLalpha": 1.0,
+                                      "stall_sharpness": 20.0}])
+def test_stall_is_the_maximum_of_the_lift_curve_wherever_it_lies(changes):
+    from scipy import optimize
+
+    params = PARAMS.with_values(aero=changes)
+    a = params["aero"]
+    vs, clmax, alpha = stall_speed(params)
+    best = optimize.minimize_scalar(lambda x: -_beard_mclain_cl(x, a),
+                                    bounds=(alpha - 0.01, alpha + 0.01), method="bounded",
+                                    options={"xatol": 1e-10})
+    assert alpha == pytest.approx(best.x, abs=math.radians(0.01))
+    assert clmax == pytest.approx(-best.fun, rel=1e-6)
+    # a maximum of the whole curve up to there, not the edge of a search window
+    grid = np.linspace(0.0, alpha, 2000)
+    assert max(_beard_mclain_cl(x, a) for x in grid) <= -best.fun * (1 + 1e-12)
+    assert vs == pytest.approx(math.sqrt(2 * params.weight / (1.225 * 3.11 * clmax)), rel=1e-4)
+    if changes:
+        assert math.degrees(alpha) > 40.0  # beyond the old 40° window
+
+
+def test_stall_search_refuses_a_lift_curve_without_a_maximum():
+    rising = PARAMS.with_values(aero={"alpha_stall_deg": 30.0, "stall_sharpness": 0.5,
+                                      "CLalpha": 20.0})
+    with pytest.raises(ValueError, match=r"rises all the way to α = 90° .* no maximum inside; "
+                                         r"check \[aero\] CL0 = .*stall_sharpness = 0.5"):
+        stall_speed(rising)
+    stalled = PARAMS.with_values(aero={"alpha_stall_deg": 2.0, "stall_sharpness": 100.0,
+                                       "CLalpha": 0.1, "CL0": 2.0})
+    with pytest.raises(ValueError, match=r"falls from α = 0 .* stalled at zero incidence"):
+        stall_speed(stalled)
+    with pytest.raises(ValueError, match="falls from α = 0"):
+        trim(stalled, 45.0)
+
+
+def test_a_tiny_elevator_limit_is_named_in_the_trim_failure():
+    for limit in (0.5, 2.0, 5.0):  # below the 2.9° of the solver's usual start, and above
+        small = PARAMS.with_values(surfaces={"elevator_limit_deg": limit})
+        with pytest.raises(ValueError, match=(
+                rf"no trim at 45 m/s, γ = -2.55°, altitude 30 m: the aircraft cannot trim "
+                rf"there with \[surfaces\] elevator_limit_deg = {limit:g}°: it needs "
+                rf"δe = -7.6°")):
+            trim(small, 45.0, -math.asin(2.0 / 45.0), 30.0)
+    # where the elevator the condition needs is inside the limit it trims
+    small = PARAMS.with_values(surfaces={"elevator_limit_deg": 2.0})
+    fast = trim(small, 62.0, math.radians(-3.0), 30.0)
+    assert abs(fast.elevator) < math.radians(2.0)
+    assert fast.residual < 1e-6
+
+
+def test_trim_failures_name_the_condition_and_the_cause():
+    cases = [
+        ((45.0, 0.0, 32000.0), r"altitude 32000 m: the stall speed at 32000 m is 278.8 m/s"),
+        ((125.0, 0.0, 0.0), r"no thrust at or above \[propulsion\] zero_thrust_speed = 120"),
+        ((119.0, 0.0, 0.0), r"needs throttle above 5 .*\[propulsion\] static_thrust"),
+        ((30.0, 0.0, 0.0), r"30 m/s, γ = 0.00°, altitude 0 m: the aircraft cannot trim there "
+                           r"with \[surfaces\] elevator_limit_deg = 25°: it needs δe = -27.5°"),
+        ((29.5, 0.0, 0.0), r"near the stall .* beyond \[surfaces\] elevator_limit_deg = 25°; "
+                           r"fly faster"),
+    ]
+    for (v, gamma, h), match in cases:
+        with pytest.raises(ValueError, match=match):
+            trim(PARAMS, v, gamma, h)
+    with pytest.raises(ValueError, match=r"airspeed must be at most 340 m/s"):
+        trim(PARAMS, 400.0)
+    with pytest.raises(ValueError, match=r"gamma must lie in"):
+        trim(PARAMS, 45.0, 1.0)
+    with pytest.raises(TypeError, match="params must be an AircraftParams"):
+        trim("uav200.toml", 45.0)
+
+
+def test_linearize_checks_its_arguments():
+    with pytest.raises(TypeError, match="point must be a TrimPoint"):
+        linearize(POINT.state, PARAMS)
+    with pytest.raises(ValueError, match=r"rel_step must lie in \(0.0, 0.01\]"):
+        linearize(POINT, PARAMS, rel_step=0.0)
+    strong = PARAMS.with_values(propulsion={"static_thrust": 30000.0, "zero_thrust_speed": 600.0})
+    top = trim(strong, 300.0, 0.0, 32000.0)
+    assert np.all(np.isfinite(linearize(top, strong).A))  # at the top of the atmosphere

@@ -116,3 +116,43 @@ def test_bad_wind_arguments():
         Wind(batch=0)
     with pytest.raises(ValueError, match=r"dt must lie in \[1e-06, 1.0\]; got 0.0"):
         Wind(dt=0.0)
+
+
+def test_odd_wind_arguments_are_refused_naming_them():
+    cases = [
+        (dict(mean=(200.0, 0.0, 0.0)), ValueError, r"mean must be a wind of at most 150 m/s"),
+        (dict(mean=(1e300, 0.0, 0.0)), ValueError, r"mean must be a wind of at most 150 m/s"),
+        (dict(mean=(math.nan, 0.0, 0.0)), ValueError, r"mean must contain only finite"),
+        (dict(turbulence=3), TypeError, r"turbulence must be one of 'none'"),
+        (dict(turbulence=np.array([1, 2])), TypeError, r"turbulence must be one of"),
+        (dict(shear="yes"), TypeError, r"shear must be True or False"),
+        (dict(seed=2**64), ValueError, r"seed must be an integer in \[0, 2\*\*63 - 1\]"),
+        (dict(seed=-1), ValueError, r"seed must be an integer >= 0"),
+        (dict(rate=1e-320), ValueError, r"rate must lie in \[0.01, 10000.0\]"),
+        (dict(dt=1e-320), ValueError, r"dt must lie in \[1e-06, 1.0\]"),
+    ]
+    for kwargs, error, match in cases:
+        with pytest.raises(error, match=match):
+            Wind(**kwargs)
+    assert Wind(seed=2**63 - 3, batch=3).seed == 2**63 - 3
+    with pytest.raises(ValueError, match=r"seed must be an integer in \[0, 2\*\*63 - 4\]"):
+        Wind(seed=2**63 - 3, batch=4)
+
+
+def test_wind_step_checks_heights_and_airspeeds():
+    w = Wind(turbulence="moderate", batch=2)
+    for height, airspeed, match in [
+            (np.array([10.0, np.nan]), np.full(2, 40.0), "height must be finite"),
+            (np.full(2, 10.0), np.array([40.0, np.inf]), "airspeed must be finite"),
+            (np.full(2, 10.0), np.array([40.0, -1.0]), "airspeed must be >= 0"),
+            (np.full(3, 10.0), np.full(2, 40.0), r"height must be shape \(2,\)")]:
+        with pytest.raises(ValueError, match=match):
+            w.step(height, airspeed)
+    with pytest.raises(TypeError, match="height must be a number or an array"):
+        w.step("low", np.full(2, 40.0))
+    single = Wind(turbulence="severe")
+    single.step(1e9, 0.0)  # far above the model's heights and at rest: still finite gusts
+    single.step(-50.0, 300.0)
+    assert np.all(np.isfinite(single.gust))
+    with pytest.raises(ValueError, match=r"height must be a number \(batch=None\)"):
+        single.step(np.zeros(2), 40.0)

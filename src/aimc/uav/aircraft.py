@@ -144,7 +144,8 @@ class Aircraft:
 
     def _check_envelope(self, X: np.ndarray) -> None:
         check_quaternions("state", X, QUATERNION_TOLERANCE)
-        speed = np.sqrt(np.sum(X[:, X_U: X_W + 1] ** 2, axis=1))
+        with np.errstate(over="ignore"):  # a speed of 1e200 is refused, not warned about
+            speed = np.sqrt(np.sum(X[:, X_U: X_W + 1] ** 2, axis=1))
         _refuse(speed > MAX_SPEED, speed, "the speed |(u, v, w)|",
                 f"at most {MAX_SPEED:g} m/s (the aerodynamics are incompressible)")
         rates = X[:, X_P: X_R + 1]

@@ -458,7 +458,8 @@ def check_quaternions(name: str, X: np.ndarray, tolerance: float | None = None) 
     """Refuse states X (N, 17) whose quaternion q0..q3 has zero norm (or, with a
     ``tolerance``, a norm further than that from 1), naming ``name`` and the entries."""
     q = X[:, X_Q0: X_Q3 + 1]
-    norm = np.sqrt(np.sum(q * q, axis=1))
+    with np.errstate(over="ignore"):
+        norm = np.sqrt(np.sum(q * q, axis=1))
     bad = ~(norm > 1e-12) if tolerance is None else ~(np.abs(norm - 1.0) <= tolerance)
     if np.any(bad):
         k = int(np.flatnonzero(bad)[0])
@@ -552,7 +553,8 @@ def _quaternions(q) -> np.ndarray:
     if q.ndim == 0 or q.shape[-1] != 4:
         raise ValueError(f"q must hold quaternions q0..q3 along its last axis; got shape "
                          f"{q.shape}")
-    norm = np.sqrt(np.sum(q * q, axis=-1))
+    with np.errstate(over="ignore", invalid="ignore"):
+        norm = np.sqrt(np.sum(q * q, axis=-1))
     good = np.isfinite(norm) & (norm > 1e-12)
     if not np.all(good):
         bad = q[~good][0]

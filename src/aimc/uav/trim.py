@@ -242,6 +242,10 @@ def trim(params: AircraftParams | None = None, airspeed: float = 45.0, gamma: fl
     vs, _, alpha_max = stall_speed(params, h)
     if V <= vs:
         raise ValueError(f"no trim at {where}: the stall speed at {h:g} m is {vs:.1f} m/s")
+    v0 = params["propulsion"]["zero_thrust_speed"]
+    if V >= v0:
+        raise ValueError(f"no trim at {where}: the propeller gives no thrust at or above "
+                         f"[propulsion] zero_thrust_speed = {v0:g} m/s")
     lim = P[P_LIM]
 
     def residual(x):
@@ -278,18 +282,29 @@ def trim(params: AircraftParams | None = None, airspeed: float = 45.0, gamma: fl
 
 def _no_trim(where, x, res, lo, hi, solve, params) -> str:
     """Why the trim at ``where`` failed, from the bounds the solution ``x`` sits on."""
-    a, de, dt = x
-    lim_deg = params["surfaces"]["elevator_limit_deg"]
-    at_lo = x <= lo + 1e-9 * np.maximum(1.0, np.abs(lo))
-    at_hi = x >= hi - 1e-9 * np.maximum(1.0, np.abs(hi))
+
+    def on_bounds(x, lo, hi):
+        return (x <= lo + 1e-9 * np.maximum(1.0, np.abs(lo)),
+                x >= hi - 1e-9 * np.maximum(1.0, np.abs(hi)))
+
+    at_lo, at_hi = on_bounds(x, lo, hi)
     if at_lo[1] or at_hi[1]:
         # what the condition needs with the elevator free (up to 90°)
-        wide, wide_res, *_ = solve(math.pi / 2)
-        need = (f"it needs δe = {math.degrees(wide[1]):.1f}°" if wide_res <= 1e-6
-                else "no elevator deflection up to 90° trims it")
-        return (f"no trim at {where}: the aircraft cannot trim there with [surfaces] "
-                f"elevator_limit_deg = {lim_deg:g}°: {need} (the elevator stops at its limit, "
-                f"{res:.2g} m/s² short)")
+        lim_deg = params["surfaces"]["elevator_limit_deg"]
+        wide, wide_res, lo, hi = solve(math.pi / 2)
+        if wide_res <= 1e-6:
+            return (f"no trim at {where}: the aircraft cannot trim there with [surfaces] "
+                    f"elevator_limit_deg = {lim_deg:g}°: it needs δe = "
+                    f"{math.degrees(wide[1]):.1f}° (with the elevator at its limit the solver "
+                    f"stops {res:.2g} m/s² short)")
+        x, res = wide, wide_res
+        at_lo, at_hi = on_bounds(x, lo, hi)
+        others = at_lo[[0, 2]].any() or at_hi[[0, 2]].any()
+        if (at_lo[1] or at_hi[1]) and not others:
+            return (f"no trim at {where}: no elevator deflection, even beyond [surfaces] "
+                    f"elevator_limit_deg = {lim_deg:g}° up to 90°, balances the pitching "
+                    f"moment there; check the [aero] Cm coefficients")
+    a, de, dt = x
     if at_hi[2]:
         return (f"no trim at {where}: it needs throttle above {hi[2]:g} (full power is 1); "
                 f"the thrust ([propulsion] static_thrust) is far too small for it")
@@ -297,8 +312,16 @@ def _no_trim(where, x, res, lo, hi, solve, params) -> str:
         return (f"no trim at {where}: even idle gives too much thrust (it would need throttle "
                 f"below {lo[2]:g}); descend more steeply or slower")
     if at_hi[0]:
-        return (f"no trim at {where}: it needs an angle of attack beyond the stall "
-                f"(α = {math.degrees(hi[0]):.1f}°); fly faster")
+        return (f"no trim at {where}: it needs an angle of attack at or beyond the stall "
+                f"(α = {math.degrees(hi[0]):.2f}°); fly faster")
+    if a > hi[0] - math.radians(1.0):
+        lim_deg = params["surfaces"]["elevator_limit_deg"]
+        beyond = (f", beyond [surfaces] elevator_limit_deg = {lim_deg:g}°"
+                  if abs(math.degrees(de)) > lim_deg else "")
+        return (f"no trim at {where}: near the stall (α = {math.degrees(a):.2f}°, the stall "
+                f"at {math.degrees(hi[0]):.2f}°) the wing gives too little lift with the "
+                f"elevator at the δe = {math.degrees(de):.1f}° the pitching moment needs"
+                f"{beyond}; fly faster")
     if at_lo[0]:
         return (f"no trim at {where}: it needs an angle of attack below "
                 f"{math.degrees(lo[0]):.0f}°; fly slower or check the [aero] lift coefficients")

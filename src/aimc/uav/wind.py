@@ -182,7 +182,8 @@ class Wind:
         self.mean = _checks.finite_array("mean", mean, ndim=1)
         if self.mean.shape != (3,):
             raise ValueError(f"mean must be a NED vector of 3 numbers; got {self.mean.shape}")
-        speed = float(np.linalg.norm(self.mean))
+        big = float(np.max(np.abs(self.mean)))
+        speed = big if big > MAX_WIND else float(np.linalg.norm(self.mean))  # no overflow
         if speed > MAX_WIND:
             raise ValueError(f"mean must be a wind of at most {MAX_WIND:g} m/s; got "
                              f"{self.mean.tolist()} ({speed:.4g} m/s)")
