@@ -24,7 +24,7 @@ def test_parameter_file_errors_name_the_key(tmp_path):
         "unknown key": (text.replace("mass = 200.0", "mass = 200.0\nmas = 1.0"),
                         r"unknown key \[mass\] mas"),
         "negative mass": (text.replace("mass = 200.0", "mass = -5.0"),
-                          r"\[mass\] mass must lie in \(0, 1e6\]; got -5"),
+                          r"\[mass\] mass must lie in \[0.001, 1e6\]; got -5"),
         "missing key": (text.replace("chord = 0.54", ""), r"missing key \[geometry\] chord"),
         "non-SPD inertia": (text.replace("Ixz = 0.0", "Ixz = 500.0"), "not positive definite"),
         "bad gear": (text.replace("nose = [1.2, 0.0, 0.55]", "nose = [1.2, 0.0]"),
@@ -245,7 +245,7 @@ def test_with_values_changes_a_checked_copy():
     assert PARAMS.with_switches(gear=False).with_values(aero={"Cm0": 0.0}).switches["gear"] is False
     with pytest.raises(ValueError, match=r"unknown key \[aero\] Cmx"):
         PARAMS.with_values(aero={"Cmx": 1.0})
-    with pytest.raises(ValueError, match=r"\[mass\] mass must lie in \(0, 1e6\]; got 0"):
+    with pytest.raises(ValueError, match=r"\[mass\] mass must lie in \[0.001, 1e6\]; got 0"):
         PARAMS.with_values(mass={"mass": 0.0})
     with pytest.raises(ValueError, match=r"unknown section \[wings\]"):
         PARAMS.with_values(wings={"span": 1.0})
@@ -300,7 +300,7 @@ def _load(tmp_path, text):
      r"\[surfaces\] elevator_limit_deg must lie in \(0, 90\]; got 720"),
     ("aileron_tau = 0.05", "aileron_tau = 0.0", r"\[surfaces\] aileron_tau must lie in \[0.0001"),
     ("throttle_tau = 0.5", "throttle_tau = -1", r"\[propulsion\] throttle_tau must lie in"),
-    ("span = 6.51", "span = 0.0", r"\[geometry\] span must lie in \(0, 100\]"),
+    ("span = 6.51", "span = 0.0", r"\[geometry\] span must lie in \[0.01, 100\]"),
     ("mu_side = 0.8", "mu_side = -0.1", r"\[gear\] mu_side must lie in \[0, 2\]"),
     ("alpha_stall_deg = 14.0", "alpha_stall_deg = 90.0",
      r"\[aero\] alpha_stall_deg must lie in \(0, 90\)"),
@@ -465,6 +465,11 @@ def test_aircraft_arguments_are_checked():
     with pytest.raises(ValueError, match=r"dt = 0.2 s is too long for \[surfaces\] elevator_tau "
                                          r"= 0.05 s: RK4 needs dt below 2.5"):
         Aircraft(PARAMS, dt=0.2)
+    stiff = PARAMS.with_values(gear={"main_stiffness": 1e9})
+    with pytest.raises(ValueError, match=r"dt = 0.01 s is too long for the landing gear's heave "
+                                         r"on its struts \(3162 rad/s.*\[gear\] main_stiffness"):
+        Aircraft(stiff)
+    Aircraft(stiff.with_switches(gear=False))  # no gear, no bounce
     with pytest.raises(ValueError, match=r"dt must lie in \[1e-06, 1.0\]"):
         Aircraft(PARAMS, dt=1e-9)
     with pytest.raises(TypeError, match="params must be an AircraftParams"):

@@ -18,6 +18,8 @@ stops the run with a ``FloatingPointError`` naming the time, the member and the 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import _checks
@@ -56,8 +58,8 @@ STATE_NAMES = ("pn", "pe", "pd", "u", "v", "w", "q0", "q1", "q2", "q3", "p", "q"
 COMMAND_NAMES = ("elevator", "aileron", "rudder", "throttle", "brake", "nose_steer")
 #: Tolerance on the norm of a state's quaternion.
 QUATERNION_TOLERANCE = 1e-6
-#: A step must be shorter than this many times the shortest lag (RK4 is stable on a lag
-#: 1/(τ s + 1) for dt < 2.78 τ).
+#: A step times the rate of the fastest mode must stay below this (RK4 is stable for
+#: |λ| dt up to 2.78 on the negative real axis and 2.83 on the imaginary one).
 LAG_STEPS = 2.5
 
 
@@ -72,8 +74,8 @@ class Aircraft:
         Number of aircraft; arrays have a leading axis of this length (a single aircraft is a
         batch of one).
     dt : float, default 0.01
-        Integration step (s), in [1e-6, 1] and below 2.5 times the shortest actuator or engine
-        lag of the parameter file (where RK4 would turn unstable on it).
+        Integration step (s), in [1e-6, 1] and short enough for RK4 to stay stable on the
+        fastest modes of the parameter file (:func:`fastest_modes`): dt |λ| < 2.5.
     wind : Wind, optional
         The wind field: the aircraft take its settings (mean, turbulence, shear, seed, rate)
         and fly in a Wind of their own built from them for their batch and dt
@@ -96,13 +98,10 @@ class Aircraft:
         self.params = params
         self.batch = _checks.integer("batch", batch, minimum=1)
         self.dt = _checks.in_range("dt", dt, *DT_RANGE)
-        lags = {f"[surfaces] {s}_tau": params["surfaces"][f"{s}_tau"]
-                for s in ("elevator", "aileron", "rudder")}
-        lags["[propulsion] throttle_tau"] = params["propulsion"]["throttle_tau"]
-        key = min(lags, key=lags.get)
-        if self.dt >= LAG_STEPS * lags[key]:
-            raise ValueError(f"dt = {self.dt:g} s is too long for {key} = {lags[key]:g} s: RK4 "
-                             f"needs dt below {LAG_STEPS:g} × the shortest lag")
+        for rate, what in fastest_modes(params):
+            if self.dt * rate >= LAG_STEPS:
+                raise ValueError(f"dt = {self.dt:g} s is too long for {what}: RK4 needs dt "
+                                 f"below {LAG_STEPS:g}/{rate:.4g} = {LAG_STEPS / rate:.3g} s")
         if wind is None:
             wind = Wind()
         elif not isinstance(wind, Wind):
@@ -267,3 +266,30 @@ def _refuse(bad: np.ndarray, value: np.ndarray, what: str, allowed: str) -> None
     if np.any(bad):
         k = int(np.flatnonzero(bad)[0])
         raise ValueError(f"state: {what} of member {k} is {value[k]:.6g}; it must be {allowed}")
+
+
+def fastest_modes(params: AircraftParams) -> list[tuple[float, str]]:
+    """The rates |λ| (1/s) of the aircraft's fastest fixed modes, each with the keys it comes
+    from: the lag 1/τ of each surface and of the engine, and for the landing gear (when it is
+    switched on) the bounce, pitch and roll of the aircraft on its struts, ω + c/m with
+    ω² = Σk/m (heave), Σk x²/Iyy (pitch), Σk y²/Ixx (roll) and c/m the damping's rate alike."""
+    out = [(1.0 / params["surfaces"][f"{s}_tau"], f"[surfaces] {s}_tau = "
+            f"{params['surfaces'][f'{s}_tau']:g} s") for s in ("elevator", "aileron", "rudder")]
+    tau = params["propulsion"]["throttle_tau"]
+    out.append((1.0 / tau, f"[propulsion] throttle_tau = {tau:g} s"))
+    if params.switches["gear"]:
+        g = params["gear"]
+        legs = [(np.array(g["nose"]), g["nose_stiffness"], g["nose_damping"]),
+                (np.array(g["left_main"]), g["main_stiffness"], g["main_damping"]),
+                (np.array(g["right_main"]), g["main_stiffness"], g["main_damping"])]
+        inertia = {"heave": params.mass, "pitch": params.inertia[1, 1],
+                   "roll": params.inertia[0, 0]}
+        arm = {"heave": lambda r: 1.0, "pitch": lambda r: r[0] ** 2, "roll": lambda r: r[1] ** 2}
+        for mode, m in inertia.items():
+            k = sum(kk * arm[mode](r) for r, kk, _ in legs) / m
+            c = sum(cc * arm[mode](r) for r, _, cc in legs) / m
+            out.append((math.sqrt(k) + c, f"the landing gear's {mode} on its struts "
+                        f"({math.sqrt(k):.4g} rad/s, damped at {c:.4g} 1/s: [gear] "
+                        f"main_stiffness, main_damping, nose_stiffness, nose_damping and the "
+                        f"wheel positions, with the [mass] section)"))
+    return out

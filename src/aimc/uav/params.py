@@ -8,10 +8,11 @@ dynamics read, with the index constants ``P_*`` below.
 
 Every key has an allowed range (:data:`RANGES`, written beside each key in the shipped file):
 the physical constraint (masses, lengths, time constants > 0, surface limits in (0, 90]°,
-friction coefficients ≥ 0, …) and a generous bound on magnitude, an order of magnitude or more
-beyond any published aircraft, so that a typo such as a limit in the wrong unit is caught and the
-forces cannot overflow. Signs that are unusual but physical stay allowed (an unstable Cmα > 0, a
-positive Cmq). Checks of values derived from several keys name all of them:
+friction coefficients ≥ 0, …) and generous bounds on magnitude, an order of magnitude or more
+beyond any published aircraft (masses from 1 g to 1,000 t, lengths from 1 cm to 100 m), so that
+a typo such as a limit in the wrong unit is caught and the forces cannot overflow. Signs that
+are unusual but physical stay allowed (an unstable Cmα > 0, a positive Cmq). Checks of values
+derived from several keys name all of them:
 
 * the principal moments of inertia are positive and obey the triangle inequalities
   I1 ≤ I2 + I3 (a rigid body's) — ``[mass] Rx, Ry, Rz, Ixz, fuselage_length`` and
@@ -90,16 +91,16 @@ def _ranges() -> dict[str, Range]:
     """The allowed range of every scalar key (units as in the shipped file)."""
     r = {
         # [mass]: kg, m, non-dimensional radii of gyration, kg m²
-        "mass": "(0, 1e6]", "fuselage_length": "(0, 100]", "Rx": "(0, 1]", "Ry": "(0, 1]",
+        "mass": "[0.001, 1e6]", "fuselage_length": "[0.01, 100]", "Rx": "(0, 1]", "Ry": "(0, 1]",
         "Rz": "(0, 1]", "Ixz": "(-inf, inf)",
         # [geometry]: m², m, m
-        "wing_area": "(0, 1000]", "span": "(0, 100]", "chord": "(0, 20]",
+        "wing_area": "[0.0001, 1000]", "span": "[0.01, 100]", "chord": "[0.001, 20]",
         # [aero]: the polar's CD0 and Oswald factor, the stall blend (deg, 1/rad)
-        "CL0": "[-2, 2]", "CLalpha": "(0, 20]", "CD0": "[0, 2]", "oswald": "(0, 1.5]",
+        "CL0": "[-2, 2]", "CLalpha": "(0, 20]", "CD0": "[0, 2]", "oswald": "[0.1, 1.5]",
         "Cm0": "[-2, 2]", "Cmalpha": "[-20, 20]", "alpha_stall_deg": "(0, 90)",
         "stall_sharpness": "(0, 1000]",
         # [propulsion]: N, m/s, s
-        "static_thrust": "(0, 1e7]", "zero_thrust_speed": "(0, 1000]",
+        "static_thrust": "(0, 1e7]", "zero_thrust_speed": "[1, 1000]",
         "throttle_tau": "[0.0001, 100]",
         # [gear]: N/m, N s/m, friction coefficients, m/s, deg
         "main_stiffness": "(0, 1e9]", "main_damping": "[0, 1e8]",
