@@ -482,7 +482,8 @@ def derivatives(X, C, W, Gust, P) -> np.ndarray:
     ------
     ValueError
         For a wrong shape, a non-finite entry or a zero quaternion (naming the argument, the
-        member and the entries).
+        member and the entries), or a state so far outside the envelope that its derivative
+        overflows.
     """
     X = _batch_array("X (state)", X, None, N_STATE)
     N = X.shape[0]
@@ -496,7 +497,13 @@ def derivatives(X, C, W, Gust, P) -> np.ndarray:
     check_quaternions("state X", X)
     K = np.zeros((N, 5, N_STATE))
     integrate(X, C, W, Gust, P, 0.0, 1, K)
-    return K[:, 0].copy()
+    xdot = K[:, 0].copy()
+    if not np.all(np.isfinite(xdot)):
+        k, j = (int(i) for i in np.argwhere(~np.isfinite(xdot))[0])
+        raise ValueError(f"X (state) of member {k} is beyond the model's range: its derivative "
+                         f"in column {j} is {xdot[k, j]} (speeds up to {MAX_SPEED:g} m/s, rates "
+                         f"up to {MAX_RATE:g} rad/s are the envelope)")
+    return xdot
 
 
 class RK4:

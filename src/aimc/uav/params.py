@@ -91,8 +91,8 @@ def _ranges() -> dict[str, Range]:
     """The allowed range of every scalar key (units as in the shipped file)."""
     r = {
         # [mass]: kg, m, non-dimensional radii of gyration, kg m²
-        "mass": "[0.001, 1e6]", "fuselage_length": "[0.01, 100]", "Rx": "(0, 1]", "Ry": "(0, 1]",
-        "Rz": "(0, 1]", "Ixz": "(-inf, inf)",
+        "mass": "[0.001, 1e6]", "fuselage_length": "[0.01, 100]", "Rx": "[0.01, 1]",
+        "Ry": "[0.01, 1]", "Rz": "[0.01, 1]", "Ixz": "(-inf, inf)",
         # [geometry]: m², m, m
         "wing_area": "[0.0001, 1000]", "span": "[0.01, 100]", "chord": "[0.001, 20]",
         # [aero]: the polar's CD0 and Oswald factor, the stall blend (deg, 1/rad)
@@ -372,7 +372,7 @@ def _inertia(values: dict) -> np.ndarray:
     if np.min(principal) <= 0:
         raise ValueError(f"[mass] Ixz = {m['Ixz']} makes the inertia tensor not positive definite "
                          f"(|Ixz| must be below sqrt(Ixx Izz) = "
-                         f"{math.sqrt(inertia[0, 0] * inertia[2, 2]):.4g})")
+                         f"{math.sqrt(inertia[0, 0] * inertia[2, 2]):.4g} of {keys})")
     i1, i2, i3 = principal
     if i3 > (i1 + i2) * (1 + 1e-12):
         d = np.diag(inertia)

@@ -268,7 +268,7 @@ def trim(params: AircraftParams | None = None, airspeed: float = 45.0, gamma: fl
     x, res, lo, hi = solve(lim)
     a, de, dt = x
     if res > 1e-6 or abs(de) >= lim * (1 - 1e-9):
-        raise ValueError(_no_trim(where, x, res, lo, hi, solve, params))
+        raise ValueError(_no_trim(where, x, res, lo, hi, solve, residual, params))
     if dt > 1.0:
         raise ValueError(f"no trim at {where}: it needs throttle {dt:.2f} > 1 (full power)")
     if dt < 0.0:
@@ -280,7 +280,7 @@ def trim(params: AircraftParams | None = None, airspeed: float = 45.0, gamma: fl
                      full_state(z, ctrl), res)
 
 
-def _no_trim(where, x, res, lo, hi, solve, params) -> str:
+def _no_trim(where, x, res, lo, hi, solve, residual, params) -> str:
     """Why the trim at ``where`` failed, from the bounds the solution ``x`` sits on."""
 
     def on_bounds(x, lo, hi):
@@ -325,6 +325,13 @@ def _no_trim(where, x, res, lo, hi, solve, params) -> str:
     if at_lo[0]:
         return (f"no trim at {where}: it needs an angle of attack below "
                 f"{math.degrees(lo[0]):.0f}°; fly slower or check the [aero] lift coefficients")
+    authority = abs(residual(x + np.array([0.0, 0.0, 1.0]))[0] - residual(x)[0])
+    if authority * (hi[2] - lo[2]) < res:
+        thrust = params["propulsion"]["static_thrust"]
+        return (f"no trim at {where}: the whole throttle range changes the acceleration by "
+                f"only {authority * (hi[2] - lo[2]):.2g} m/s², and the solver stops {res:.2g} "
+                f"m/s² short; the thrust ([propulsion] static_thrust = {thrust:g} N) is far too "
+                f"small for it")
     return (f"no trim at {where}: the solver stops {res:.2g} m/s² short (α = "
             f"{math.degrees(a):.1f}°, δe = {math.degrees(de):.1f}°, δT = {dt:.2f}); the "
             f"[aero] lift and pitching-moment coefficients may admit no equilibrium there")

@@ -1,0 +1,348 @@
+"""Fuzzing the aircraft's boundary: parameter files, trim and linearisation, wind, states and
+commands. Every case ends in a finite result or in a ValueError / TypeError whose message names
+the key or argument at fault; never another exception, never a silently non-finite result."""
+
+import math
+import tomllib
+from importlib import resources
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from aimc.uav import Aircraft, TrimPoint, Wind, linearize, load_params, stall_speed, trim
+from aimc.uav.dynamics import N_CMD, N_STATE, X_PD, X_Q0, X_THROTTLE, X_U, derivatives
+from aimc.uav.params import POINTS, RANGES
+
+SHIPPED_TEXT = (resources.files("aimc.data") / "uav200.toml").read_text()
+SHIPPED = tomllib.loads(SHIPPED_TEXT)
+KEYS = [(section, key) for section, keys in SHIPPED.items() for key in keys]
+PARAMS = load_params()
+LANDING = trim(PARAMS, 45.0, -math.asin(2.0 / 45.0), 30.0)
+FAST = settings(max_examples=60, deadline=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+
+# -- what a TOML value can be ------------------------------------------------------------------
+words = st.text(st.characters(min_codepoint=32, max_codepoint=126), max_size=5)
+odd_floats = st.one_of(
+    st.sampled_from([math.nan, math.inf, -math.inf, 0.0, -0.0, 1e308, -1e308, 1e30, 1e-300,
+                     5e-324, -1e-300, 1e6, 1e9, -1.0]),
+    st.floats(allow_nan=True, allow_infinity=True),
+)
+odd_values = st.one_of(
+    odd_floats,
+    st.integers(min_value=-(10**30), max_value=10**30),
+    st.booleans(),
+    words,
+    st.lists(st.floats(-10, 10), max_size=4),
+    st.just([[1.0, 2.0], [3.0]]),
+    st.just([1.0, "0", 0.5]),
+    st.dictionaries(st.sampled_from(["a", "value"]), st.floats(-1, 1), min_size=1, max_size=2),
+)
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) \
+            else repr(v)
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    raise AssertionError(v)
+
+
+def _toml(doc: dict) -> str:
+    """A TOML text of ``doc``: top-level non-tables first, then one table per section."""
+    lines = [f"{k} = {_toml_value(v)}" for k, v in doc.items() if not isinstance(v, dict)]
+    for section, keys in doc.items():
+        if isinstance(keys, dict):
+            lines.append(f"[{section}]")
+            lines += [f"{k} = {_toml_value(v)}" for k, v in keys.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _names(message: str, *names: str) -> bool:
+    return all(n in message for n in names)
+
+
+def _finite_params(p) -> None:
+    assert np.all(np.isfinite(p.vector())) and np.all(np.isfinite(p.inertia))
+    assert np.min(np.linalg.eigvalsh(p.inertia)) > 0
+
+
+def _check_downstream(p) -> None:
+    """An accepted aircraft: its stall speed, a trim and a short flight are finite (or refused
+    with a message that names what is at fault)."""
+    _finite_params(p)
+    try:
+        vs, clmax, alpha = stall_speed(p)
+    except ValueError as exc:
+        assert "no stall" in str(exc) and "[aero]" in str(exc)
+        return
+    assert all(math.isfinite(x) for x in (vs, clmax, alpha)) and vs > 0 and clmax > 0
+    try:
+        point = trim(p, 1.3 * vs if 1.3 * vs <= 340 else 340.0, -0.03, 30.0)
+    except ValueError as exc:
+        assert "no trim at" in str(exc) or "airspeed" in str(exc), exc
+        return
+    _finite_trim(point)
+    try:
+        ac = Aircraft(p)
+    except ValueError as exc:
+        assert "dt = 0.01 s is too long for" in str(exc), exc
+        return
+    ac.reset(point.state)
+    cmd = np.array([point.elevator, 0.0, 0.0, point.throttle, 0.0, 0.0])
+    for _ in range(20):
+        ac.step(cmd)
+    assert np.all(np.isfinite(ac.X))
+
+
+def _finite_trim(point: TrimPoint) -> None:
+    assert all(math.isfinite(x) for x in (point.alpha, point.theta, point.elevator,
+                                          point.throttle, point.residual))
+    assert np.all(np.isfinite(point.state)) and 0.0 <= point.throttle <= 1.0
+
+
+@FAST
+@given(st.sampled_from(KEYS), odd_values)
+def test_a_perturbed_parameter_file_is_refused_naming_the_key_or_works(tmp_path_factory, where,
+                                                                        value):
+    section, key = where
+    doc = {s: dict(k) for s, k in SHIPPED.items()}
+    doc[section][key] = value
+    path = tmp_path_factory.getbasetemp() / "fuzz.toml"
+    path.write_text(_toml(doc))
+    try:
+        p = load_params(path)
+    except ValueError as exc:
+        assert _names(str(exc), f"[{section}]", key), (where, value, str(exc))
+        return
+    _check_downstream(p)
+
+
+@FAST
+@given(st.sampled_from(KEYS), odd_values)
+def test_with_values_refuses_naming_the_key_or_works(where, value):
+    section, key = where
+    try:
+        p = PARAMS.with_values(**{section: {key: value}})
+    except ValueError as exc:
+        assert _names(str(exc), f"[{section}]", key), (where, value, str(exc))
+        return
+    _check_downstream(p)
+
+
+@FAST
+@given(st.sampled_from(sorted(SHIPPED)), st.one_of(odd_floats, words,
+                                                     st.lists(st.integers(), max_size=3)))
+def test_a_section_that_is_not_a_table_is_named(tmp_path_factory, section, value):
+    doc = {s: dict(k) for s, k in SHIPPED.items()}
+    doc[section] = value
+    path = tmp_path_factory.getbasetemp() / "fuzz.toml"
+    path.write_text(_toml(doc))
+    with pytest.raises(ValueError, match=rf"\[{section}\] in .* must be a table of keys"):
+        load_params(path)
+
+
+@FAST
+@given(st.sampled_from(sorted(RANGES)), st.floats(0.0, 1.0))
+def test_values_across_the_allowed_ranges_load_and_fly(key, fraction):
+    # anywhere inside a key's range (within two decades of the shipped value for the wide ones)
+    section = next(s for s, keys in SHIPPED.items() if key in keys)
+    r, v0 = RANGES[key], SHIPPED[section][key]
+    lo, hi = max(r.low, -1e3), min(r.high, 1e3)
+    if v0 > 0 and hi / max(lo, 1e-12) > 1e3:
+        lo, hi = max(lo, v0 / 100), min(hi, v0 * 100)
+    value = lo + fraction * (hi - lo)
+    assume(value in r)
+    try:
+        p = PARAMS.with_values(**{section: {key: value}})
+    except ValueError as exc:  # a derived check; it names the key
+        assert key in str(exc), str(exc)
+        return
+    _check_downstream(p)
+
+
+# -- trim, stall speed, linearisation ---------------------------------------------------------
+odd_numbers = st.one_of(odd_floats, st.integers(-(10**6), 10**6), st.floats(-100, 400),
+                        st.sampled_from([None, "45", [45.0], True]))
+
+
+@settings(max_examples=80, deadline=None)
+@given(odd_numbers, odd_numbers, odd_numbers)
+def test_trim_and_linearize_with_odd_conditions(airspeed, gamma, altitude):
+    try:
+        point = trim(PARAMS, airspeed, gamma, altitude)
+    except (ValueError, TypeError) as exc:
+        assert any(n in str(exc) for n in ("airspeed", "gamma", "altitude", "no trim at")), exc
+        return
+    _finite_trim(point)
+    lin = linearize(point, PARAMS)
+    assert np.all(np.isfinite(lin.A)) and np.all(np.isfinite(lin.B))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(1.0, 340.0), st.floats(-math.pi / 4, math.pi / 4), st.floats(-5000, 32000))
+def test_trim_inside_the_ranges_is_finite_or_explained(airspeed, gamma, altitude):
+    try:
+        point = trim(PARAMS, airspeed, gamma, altitude)
+    except ValueError as exc:
+        assert str(exc).startswith(f"no trim at {airspeed:g} m/s"), exc
+        return
+    _finite_trim(point)
+    assert point.residual < 1e-6
+
+
+@settings(max_examples=60, deadline=None)
+@given(odd_numbers)
+def test_stall_speed_with_odd_altitudes(altitude):
+    try:
+        vs, clmax, _ = stall_speed(PARAMS, altitude)
+    except (ValueError, TypeError) as exc:
+        assert "altitude" in str(exc), exc
+        return
+    assert math.isfinite(vs) and vs > 0 and clmax == pytest.approx(1.2273, rel=1e-4)
+
+
+# -- wind --------------------------------------------------------------------------------------
+@settings(max_examples=80, deadline=None)
+@given(st.one_of(st.lists(odd_floats, min_size=0, max_size=4),
+                 st.lists(st.floats(-200, 200), min_size=3, max_size=3),
+                 st.sampled_from(["6,10,0", None, 5.0])),
+       st.one_of(st.sampled_from(["none", "light", "moderate", "severe"]),
+                 st.sampled_from(["hurricane", 3, None, ("light",)])),
+       st.one_of(st.integers(-5, 2**64 + 5), st.sampled_from([1.5, "0", None])),
+       st.one_of(st.floats(1e-3, 1e5), odd_floats),
+       st.one_of(st.none(), st.integers(-1, 4)),
+       st.lists(st.tuples(odd_floats, odd_floats), max_size=5))
+def test_wind_with_odd_means_turbulence_and_seeds(mean, turbulence, seed, rate, batch, samples):
+    names = ("mean", "turbulence", "seed", "rate", "batch")
+    try:
+        w = Wind(mean, turbulence, seed=seed, rate=rate, batch=batch)
+    except (ValueError, TypeError) as exc:
+        assert any(n in str(exc) for n in names), exc
+        return
+    n = 1 if batch is None else batch
+    for height, airspeed in samples:
+        h = height if batch is None else np.full(n, height)
+        v = airspeed if batch is None else np.full(n, airspeed)
+        try:
+            w.step(h, v)
+        except ValueError as exc:
+            assert "height" in str(exc) or "airspeed" in str(exc), exc
+            continue
+        assert np.all(np.isfinite(w.gust)) and np.all(np.isfinite(w.ned))
+
+
+# -- states and commands -----------------------------------------------------------------------
+@st.composite
+def envelope_states(draw):
+    """A state anywhere inside the envelope Aircraft.reset accepts."""
+    X = np.zeros(N_STATE)
+    X[0:2] = draw(st.lists(st.floats(-1e6, 1e6), min_size=2, max_size=2))
+    X[X_PD] = -draw(st.floats(0.0, 32000.0))
+    speed = draw(st.floats(0.0, 340.0))
+    direction = np.array(draw(st.lists(st.floats(-1, 1), min_size=3, max_size=3)))
+    norm = np.linalg.norm(direction)
+    X[X_U: X_U + 3] = speed * direction / norm if norm > 1e-3 else 0.0
+    q = np.array(draw(st.lists(st.floats(-1, 1), min_size=4, max_size=4)))
+    assume(np.linalg.norm(q) > 1e-3)
+    X[X_Q0: X_Q0 + 4] = q / np.linalg.norm(q)
+    X[10:13] = draw(st.lists(st.floats(-50, 50), min_size=3, max_size=3))
+    lim = math.radians(25.0)
+    X[13:16] = draw(st.lists(st.floats(-lim, lim), min_size=3, max_size=3))
+    X[X_THROTTLE] = draw(st.floats(0.0, 1.0))
+    return X
+
+
+commands = st.lists(st.one_of(st.floats(-1e6, 1e6), st.sampled_from([0.0, 1.0, -1.0, 1e300])),
+                    min_size=N_CMD, max_size=N_CMD)
+
+
+@settings(max_examples=80, deadline=None)
+@given(envelope_states(), commands, st.sampled_from([None, (6.0, 10.0, 0.0), (-40, 30, 5)]))
+def test_a_state_inside_the_envelope_flies_finitely_under_any_finite_commands(X, cmd, wind):
+    ac = Aircraft(PARAMS, batch=1, wind=Wind(wind or (0, 0, 0), "severe", seed=1))
+    ac.reset(X)
+    for _ in range(10):
+        ac.step(np.array(cmd))
+    assert np.all(np.isfinite(ac.X))
+    for values in (ac.airspeed, ac.alpha, ac.beta, ac.euler, ac.velocity_ned, ac.wheel_height):
+        assert np.all(np.isfinite(values))
+    assert all(np.all(np.isfinite(v)) for v in ac.measure().values())
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, N_STATE - 1), odd_floats)
+def test_a_state_with_one_odd_entry_is_refused_naming_state_or_flies(column, value):
+    X = LANDING.state.copy()
+    X[column] = value
+    ac = Aircraft(PARAMS)
+    try:
+        ac.reset(X)
+    except ValueError as exc:
+        assert "state" in str(exc), exc
+        return
+    for _ in range(10):
+        ac.step(np.array([LANDING.elevator, 0.0, 0.0, LANDING.throttle, 0.0, 0.0]))
+    assert np.all(np.isfinite(ac.X))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.one_of(st.lists(odd_floats, min_size=0, max_size=7),
+                 st.lists(st.lists(odd_floats, min_size=6, max_size=6), min_size=1, max_size=3),
+                 st.sampled_from(["up", None, [["a"] * 6]])))
+def test_odd_commands_are_refused_naming_commands_or_fly(cmd):
+    ac = Aircraft(PARAMS, batch=2)
+    ac.reset(LANDING.state)
+    try:
+        ac.step(cmd)
+    except (ValueError, TypeError) as exc:
+        assert "commands" in str(exc), exc
+        return
+    assert np.all(np.isfinite(ac.X))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(odd_floats, min_size=N_STATE, max_size=N_STATE),
+       st.lists(odd_floats, min_size=N_CMD, max_size=N_CMD))
+def test_derivatives_refuse_naming_the_argument_or_are_finite(state, cmd):
+    X = np.array([state])
+    zero = np.zeros((1, 3))
+    try:
+        xdot = derivatives(X, np.array([cmd]), zero, zero, PARAMS.vector())
+    except ValueError as exc:
+        assert "X (state)" in str(exc) or "C (commands)" in str(exc) or "state X" in str(exc)
+        return
+    assert np.all(np.isfinite(xdot))
+
+
+def test_every_key_at_the_ends_of_its_range_loads_and_flies():
+    # each key alone at the smallest and the largest value it may take
+    for section, key in KEYS:
+        if key in POINTS:
+            continue
+        r = RANGES[key]
+        for end in (r.low, r.high):
+            if math.isinf(end):
+                continue
+            value = end
+            if end in (r.low, r.high) and end not in r:  # an open end: just inside it
+                value = math.nextafter(end, r.high if end == r.low else r.low)
+                if end == 0.0:
+                    value = 1e-9 if end == r.low else -1e-9
+            try:
+                p = PARAMS.with_values(**{section: {key: value}})
+            except ValueError as exc:  # a derived check, naming the key
+                assert key in str(exc), (key, value, str(exc))
+                continue
+            _check_downstream(p)
