@@ -186,7 +186,7 @@ def test_trim_failures_name_the_condition_and_the_cause():
             trim(PARAMS, v, gamma, h)
     weak = PARAMS.with_values(propulsion={"static_thrust": 1e-9})
     with pytest.raises(ValueError, match=r"the whole throttle range changes the acceleration by "
-                                         r"only .* \[propulsion\] static_thrust = 1e-09 N"):
+                                         r"only .*\[propulsion\] static_thrust = 1e-09 N"):
         trim(weak, 45.0)
     with pytest.raises(ValueError, match=r"airspeed must be at most 340 m/s"):
         trim(PARAMS, 400.0)
