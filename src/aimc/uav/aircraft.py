@@ -188,7 +188,7 @@ class Aircraft:
         if C.shape != (self.batch, N_CMD):
             raise ValueError(f"commands must have shape ({N_CMD},) or ({self.batch}, {N_CMD}), "
                              f"the columns {', '.join(COMMAND_NAMES)}; got {C.shape}")
-        if not np.all(np.isfinite(C)):
+        if not np.isfinite(C).all():  # ndarray.all: cheaper than np.all here
             k, j = (int(i) for i in np.argwhere(~np.isfinite(C))[0])
             raise ValueError(f"commands must be finite; batch member {k}, column "
                              f"{COMMAND_NAMES[j]!r} is {C[k, j]}")
@@ -196,7 +196,7 @@ class Aircraft:
         self.wind.advance(self.height, self._obs[:, O_AIRSPEED])
         self._rk4.step(self.X, C, self.wind.ned, self.wind.gust, self._P, self.dt)
         self.time += self.dt
-        if not np.all(np.isfinite(self.X)):
+        if not np.isfinite(self.X).all():
             bad = np.argwhere(~np.isfinite(self.X))
             member, col = int(bad[0, 0]), int(bad[0, 1])
             raise FloatingPointError(
