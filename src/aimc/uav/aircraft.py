@@ -11,8 +11,9 @@ is more likely a mistake, such as Euler angles in its place, than an attitude, s
 rather than normalised), a speed above :data:`~aimc.uav.dynamics.MAX_SPEED`, a body rate above
 :data:`~aimc.uav.dynamics.MAX_RATE`, the centre of gravity below the runway or above the
 modelled atmosphere, a surface beyond its limit, a throttle outside [0, 1]. ``step`` refuses
-non-finite commands; finite ones beyond a limit saturate there, as the actuators do. A state
-that turns non-finite all the same (a step too long for the aircraft's fastest modes, say)
+non-finite commands; finite ones beyond a limit saturate there, as the actuators do. The
+constructor refuses a step too long for the fastest lags and gear modes (:func:`fastest_modes`).
+A state that turns non-finite all the same (an aerodynamic mode too fast for the step, say)
 stops the run with a ``FloatingPointError`` naming the time, the member and the state.
 """
 
@@ -282,12 +283,12 @@ def fastest_modes(params: AircraftParams) -> list[tuple[float, str]]:
         legs = [(np.array(g["nose"]), g["nose_stiffness"], g["nose_damping"]),
                 (np.array(g["left_main"]), g["main_stiffness"], g["main_damping"]),
                 (np.array(g["right_main"]), g["main_stiffness"], g["main_damping"])]
-        inertia = {"heave": params.mass, "pitch": params.inertia[1, 1],
-                   "roll": params.inertia[0, 0]}
-        arm = {"heave": lambda r: 1.0, "pitch": lambda r: r[0] ** 2, "roll": lambda r: r[1] ** 2}
-        for mode, m in inertia.items():
-            k = sum(kk * arm[mode](r) for r, kk, _ in legs) / m
-            c = sum(cc * arm[mode](r) for r, _, cc in legs) / m
+        modes = {"heave": (params.mass, None), "pitch": (params.inertia[1, 1], 0),
+                 "roll": (params.inertia[0, 0], 1)}  # (inertia, axis of the lever arm)
+        for mode, (m, axis) in modes.items():
+            arm2 = [1.0 if axis is None else r[axis] ** 2 for r, _, _ in legs]
+            k = sum(a * kk for a, (_, kk, _) in zip(arm2, legs, strict=True)) / m
+            c = sum(a * cc for a, (_, _, cc) in zip(arm2, legs, strict=True)) / m
             out.append((math.sqrt(k) + c, f"the landing gear's {mode} on its struts "
                         f"({math.sqrt(k):.4g} rad/s, damped at {c:.4g} 1/s: [gear] "
                         f"main_stiffness, main_damping, nose_stiffness, nose_damping and the "
