@@ -8,6 +8,7 @@ import pytest
 
 from aimc import AIMC, ARX, FOPTD, IMC, MRAC, PID, DelayedTF, PIDGains, imc_pid, simulate
 from aimc.controllers import EstimatorOptions, SupervisorOptions
+from aimc.controllers.aimc import STATUS
 from aimc.sim.engine import Disturbance, SimulationError, step_at
 from aimc.sim.plants import NonlinearPlant
 
@@ -270,3 +271,48 @@ def test_result_signals_are_explicit_fields():
     assert simulate(NOMINAL, PID(PIDGains(1.0, 10.0), DT), 5.0, DT).ym is None
     with pytest.raises(AttributeError):
         res.not_a_signal  # noqa: B018
+
+
+def test_aimc_survives_an_estimator_overflow_keeping_its_last_good_model():
+    # A measurement of 1e160 is finite, but its estimator update would overflow (φᵀFφ beyond
+    # the float range): the controller must not raise in flight; it keeps the model in use and
+    # counts the refusal.
+    ctrl = AIMC(NOMINAL, 2.0, DT, batch=2)
+    for k in range(40):
+        ctrl.step(np.ones(2), np.full(2, 0.02 * k))
+    model = ctrl.current_model(1).theta
+    ctrl.step(np.ones(2), np.array([0.8, 1e160]))
+    ctrl.step(np.ones(2), np.array([0.8, 1e160]))  # −y(k−1) = −1e160 is in φ now
+    assert ctrl.rls.skipped.tolist() == [0, 1]
+    assert ctrl.log["status"][1] == STATUS.index("refused")
+    np.testing.assert_array_equal(ctrl.current_model(1).theta, model)
+    assert np.all(np.isfinite(ctrl.rls.theta)) and np.all(np.isfinite(ctrl.rls.covariance))
+    assert ctrl.summary()["supervisor"]["refused"] == 1
+    for _ in range(3):  # once the sample has left the regressor, the loop runs on
+        assert np.all(np.isfinite(ctrl.step(np.ones(2), np.array([0.8, 0.9]))))
+    assert ctrl.log["status"][1] != STATUS.index("refused")
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"forgetting": 2}, ValueError, r"forgetting must lie in \(0.0, 1.0\]; got 2"),
+    ({"forgetting": "0.9"}, TypeError, "forgetting must be a real number"),
+    ({"estimator": {"f0": 1.0}}, TypeError, "estimator must be an EstimatorOptions"),
+    ({"supervisor": 3}, TypeError, "supervisor must be a SupervisorOptions"),
+    ({"structure": (1, 2, 3)}, TypeError, "structure must be a ModelStructure"),
+    ({"adaptive_lambda": {"lam_mx": 3.0}}, TypeError, "adaptive_lambda got unknown option"),
+    ({"adaptive_lambda": "yes"}, TypeError, "adaptive_lambda must be True, False or a dict"),
+    ({"mrac": {"sign": -1}}, TypeError, "mrac got unknown option"),
+    ({"prefilter": "fast"}, TypeError, "prefilter must be a high-pass corner"),
+])
+def test_aimc_refuses_bad_options_at_construction(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        AIMC(NOMINAL, 2.0, DT, **kwargs)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"f0": -1.0}, "f0 must be > 0"), ({"forgetting_rate": 1.0}, "forgetting_rate must lie"),
+    ({"trace_max": 0.0}, "trace_max must be > 0"), ({"dead_zone": -1.0}, "dead_zone must be"),
+])
+def test_estimator_options_are_checked_when_made(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        EstimatorOptions(**kwargs)

@@ -155,3 +155,49 @@ def test_forgetting_reconverges_after_the_arx_parameters_jump():
             np.testing.assert_allclose(forget.theta, before.theta, rtol=1e-6)
     np.testing.assert_allclose(forget.theta, after.theta, rtol=1e-4)  # old data weighs 0.95^300
     assert np.max(np.abs(plain.theta - after.theta)) > 0.05
+
+
+def test_an_overflowing_arx_update_is_refused_and_changes_nothing():
+    est = ARXEstimator(2, 2, 1)
+    est.update(1.0, 0.0)
+    est.update(-1.0, 2.0)
+    theta, F, history = est.theta, est.covariance, (est._reg.u_past.copy(), est._reg.y_past.copy())
+    with pytest.raises(ValueError, match=r"update refused.*kept as before"):
+        est.update(1e160, 1e160)  # |φ| ≈ 1e160: φᵀFφ beyond the float range
+    np.testing.assert_array_equal(est.theta, theta)
+    np.testing.assert_array_equal(est.covariance, F)
+    np.testing.assert_array_equal(est._reg.u_past, history[0])
+    np.testing.assert_array_equal(est._reg.y_past, history[1])
+    ref = ARXEstimator(2, 2, 1)  # the next good sample: as if the bad one never came
+    ref.update(1.0, 0.0)
+    ref.update(-1.0, 2.0)
+    np.testing.assert_array_equal(est.update(1.0, 0.5), ref.update(1.0, 0.5))
+
+
+def test_skip_mode_counts_an_overflowing_arx_update_and_stays_finite():
+    est = ARXEstimator(1, 1, 1, batch=2, on_nonfinite="skip")
+    est.update(np.array([1.0, 1.0]), np.array([0.5, 0.5]))
+    est.update(np.array([1e160, 1.0]), np.array([1.0, 0.7]))
+    assert est.rls.skipped.tolist() == [1, 0]
+    assert np.all(np.isfinite(est.theta)) and np.all(np.isfinite(est.covariance))
+
+
+def test_an_overflowing_iv_update_is_refused_and_changes_nothing():
+    u = excitation(40)
+    y = PAPER.simulate(u)
+    iv = InstrumentalVariableARX(2, 2, 1, n_init=10)
+    for k in range(1, 30):
+        iv.update(u[k - 1], y[k])
+    saved = (iv.theta, iv.covariance, iv._x_past.copy(), iv._aux.copy(), iv._reg.u_past.copy(),
+             iv._reg.y_past.copy(), iv.n_updates, iv.prediction_error)
+    for bad in ((1e200, 1.0), (-1e160, 1e160), (1e155, 0.0)):
+        with pytest.raises(ValueError, match=r"update refused.*kept as before"):
+            iv.update(*bad)
+        now = (iv.theta, iv.covariance, iv._x_past, iv._aux, iv._reg.u_past, iv._reg.y_past,
+               iv.n_updates, iv.prediction_error)
+        for a, b in zip(saved, now, strict=True):
+            np.testing.assert_array_equal(a, b)
+    ref = InstrumentalVariableARX(2, 2, 1, n_init=10)
+    for k in range(1, 30):
+        ref.update(u[k - 1], y[k])
+    np.testing.assert_array_equal(iv.update(u[29], y[30]), ref.update(u[29], y[30]))

@@ -231,3 +231,119 @@ def test_property_covariance_stays_spd_and_bounded(seq, lam, bound, zeros):
     # bounded: trace_max; unbounded: forgetting defaults trace_max to trace(F0) = 40, and
     # without forgetting the trace can only fall from 40.
     assert np.trace(F) <= (50.0 if bound else 40.0) * (1 + 1e-9)
+
+
+# -- updates that would overflow the state are refused, the state kept bit for bit -----------
+
+HUGE = np.array([1e153, 1e153])  # φᵀFφ = 2e309 with f0 = 1000: beyond the float range
+
+
+def state(rls):
+    U, D = rls.factors
+    return [a.copy() for a in (U, D, rls.theta_view, rls._lam, rls.prediction_error_view)]
+
+
+def assert_same_state(before, after):
+    for a, b in zip(before, after, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("phi", [HUGE, np.array([5e152, 0.0]), np.array([1e200, -1e200])])
+def test_an_update_that_would_overflow_is_refused_and_the_state_kept(phi):
+    rls = RecursiveLeastSquares(2)
+    rls.update([1.0, 2.0], 3.0)
+    before, n = state(rls), rls.n_updates
+    with pytest.raises(ValueError, match=r"update refused.*kept as before"):
+        rls.update(phi, 1.0)
+    assert_same_state(before, state(rls))
+    assert rls.n_updates == n
+    assert np.all(np.isfinite(rls.covariance))
+    # a later good update works and equals one on an estimator that never saw the bad sample
+    ref = RecursiveLeastSquares(2)
+    ref.update([1.0, 2.0], 3.0)
+    np.testing.assert_array_equal(rls.update([0.5, -1.0], 1.0), ref.update([0.5, -1.0], 1.0))
+    np.testing.assert_array_equal(rls.covariance, ref.covariance)
+
+
+def test_without_the_check_the_same_data_would_have_made_f_nan():
+    # the ground truth the refusal guards against: eq. 32 in plain numpy overflows
+    F = 1000.0 * np.eye(2)
+    with np.errstate(over="ignore", invalid="ignore"):
+        Fphi = F @ HUGE
+        F_new = F - np.outer(Fphi, Fphi) / (1.0 + HUGE @ Fphi)
+    assert not np.all(np.isfinite(F_new))
+
+
+def test_a_refused_member_is_skipped_and_counted_in_a_batch():
+    rls = RecursiveLeastSquares(2, batch=3, on_nonfinite="skip")
+    ok = np.array([[1.0, 2.0], [0.5, 0.1], [1.0, -1.0]])
+    rls.update(ok, np.array([1.0, 2.0, 3.0]))
+    before = state(rls)
+    phi = ok.copy()
+    phi[1] = HUGE
+    rls.update(phi, np.array([1.0, 1.0, 1.0]))
+    after = state(rls)
+    assert rls.skipped.tolist() == [0, 1, 0]
+    assert rls.status_view.tolist() == [2, 3, 2]  # UPDATED, REFUSED, UPDATED
+    for a, b in zip(before, after, strict=True):  # member 1 bit for bit
+        np.testing.assert_array_equal(a[1], b[1])
+    assert not np.array_equal(before[2][[0, 2]], after[2][[0, 2]])  # the others moved
+    assert np.all(np.isfinite(rls.theta)) and np.all(np.isfinite(rls.covariance))
+    single = RecursiveLeastSquares(2)
+    single.update(ok[0], 1.0)
+    single.update(ok[0], 1.0)
+    np.testing.assert_array_equal(rls.theta[0], single.theta)
+
+
+def test_a_single_estimator_in_skip_mode_counts_the_refusal():
+    rls = RecursiveLeastSquares(2, on_nonfinite="skip")
+    rls.update([1.0, 2.0], 3.0)
+    before = state(rls)
+    rls.update(HUGE, 1.0)
+    assert_same_state(before, state(rls))
+    assert rls.skipped.tolist() == [1]
+    assert np.all(np.isfinite(rls.update([1.0, 0.0], 1.0)))
+
+
+def test_raise_mode_in_a_batch_changes_no_member():
+    rls = RecursiveLeastSquares(2, batch=3, forgetting=0.9, forgetting_rate=0.9, dead_zone=0.01)
+    rls.update(np.ones((3, 2)), np.ones(3))
+    before = state(rls)
+    phi = np.array([[1.0, 0.0], [1e153, -2e153], [0.0, 1.0]])  # member 1 overflows
+    y = np.array([2.0, 1.0, rls.theta[2, 1] + 1e-3])  # member 2 inside the dead zone
+    with pytest.raises(ValueError, match=r"update refused for batch members \[1\]"):
+        rls.update(phi, y)
+    assert_same_state(before, state(rls))
+    assert rls.skipped.tolist() == [0, 0, 0]
+    assert rls.status_view.tolist() == [2, 3, 1]  # what would have happened
+
+
+@pytest.mark.parametrize("N", [1, 3000])  # 3000 runs the multi-threaded kernel
+def test_refusal_in_the_serial_and_parallel_kernels(N):
+    rng = np.random.default_rng(11)
+    rls = RecursiveLeastSquares(2, batch=N, on_nonfinite="skip")
+    phi = rng.standard_normal((N, 2))
+    phi[::7] = HUGE
+    rls.update(phi, rng.standard_normal(N))
+    assert rls.skipped.sum() == len(range(0, N, 7))
+    assert np.all(np.isfinite(rls.theta)) and np.all(np.isfinite(rls.covariance))
+    np.testing.assert_array_equal(rls.theta[::7], 0.0)
+
+
+def test_a_huge_error_with_finite_data_is_refused():
+    rls = RecursiveLeastSquares(1, theta0=[1e300])
+    with pytest.raises(ValueError, match="update refused"):
+        rls.update([1e300], -1e300)  # ε⁰ = −1e300 − 1e600 overflows
+    assert rls.theta.tolist() == [1e300]
+
+
+@settings(max_examples=40, deadline=None)
+@given(scale=st.floats(1e-300, 1e300), f0=st.floats(1e-6, 1e12), lam=st.floats(0.5, 1.0),
+       signs=st.lists(st.sampled_from([-1.0, 0.0, 1.0]), min_size=3, max_size=3))
+def test_property_finite_data_never_leave_a_nonfinite_state(scale, f0, lam, signs):
+    rls = RecursiveLeastSquares(3, f0=f0, forgetting=lam, on_nonfinite="skip")
+    for k in range(5):
+        rls.update(np.array(signs) * scale * (k + 1), scale)
+        U, D = rls.factors
+        assert np.all(np.isfinite(rls.theta)) and np.all(np.isfinite(rls.covariance))
+        assert np.all(D > 0) and np.all(np.isfinite(U))

@@ -16,6 +16,8 @@ it carries no information and only fills the history).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import _checks
@@ -31,17 +33,17 @@ class _Regressor:
         self.y_past = np.zeros((N, na))
         self.u_past = np.zeros((N, nk + nb - 1))  # u(k-1), u(k-2), …
 
-    def push_input(self, u: np.ndarray) -> np.ndarray:
-        """Record u(k−1) and return φ(k−1) (shape (N, na + nb))."""
-        if self.u_past.shape[1]:
-            self.u_past[:, 1:] = self.u_past[:, :-1]
-            self.u_past[:, 0] = u
-        return np.concatenate(
-            [-self.y_past, self.u_past[:, self.nk - 1: self.nk - 1 + self.nb]], axis=1
-        )
+    def regressor(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The input history with u(k−1) added, and φ(k−1) (shape (N, na + nb)); nothing is
+        recorded until :meth:`record`."""
+        u_past = np.concatenate([u[:, None], self.u_past[:, :-1]], axis=1)
+        phi = np.concatenate([-self.y_past, u_past[:, self.nk - 1: self.nk - 1 + self.nb]],
+                             axis=1)
+        return u_past, phi
 
-    def push_output(self, y: np.ndarray) -> None:
-        """Record y(k)."""
+    def record(self, u_past: np.ndarray, y: np.ndarray) -> None:
+        """Record the input history from :meth:`regressor` and y(k)."""
+        self.u_past = u_past
         if self.na:
             self.y_past[:, 1:] = self.y_past[:, :-1]
             self.y_past[:, 0] = y
@@ -127,11 +129,21 @@ class ARXEstimator:
         return u.reshape(self._N), y.reshape(self._N)
 
     def update(self, u, y) -> np.ndarray:
-        """Record ``u = u(k−1)`` and ``y = y(k)`` and update the estimate; returns θ̂(k)."""
+        """Record ``u = u(k−1)`` and ``y = y(k)`` and update the estimate; returns θ̂(k).
+
+        Raises
+        ------
+        ValueError
+            (``on_nonfinite="raise"``) for a non-finite u or y, or an update the estimator
+            refuses (finite data that would overflow its state: see
+            :class:`~aimc.adaptation.rls.RecursiveLeastSquares`); nothing is recorded then, the
+            history included. With ``"skip"`` the sample enters the history and the affected
+            members are counted in ``rls.skipped``.
+        """
         u, y = self._pair(u, y)
-        phi = self._reg.push_input(u)
+        u_past, phi = self._reg.regressor(u)
         theta = self.rls.update(phi if self.batch else phi[0], y if self.batch else y[0])
-        self._reg.push_output(y)
+        self._reg.record(u_past, y)
         return theta
 
     def model(self, member: int | None = None) -> ARX:
@@ -210,29 +222,50 @@ class InstrumentalVariableARX:
         return self._F.copy()
 
     def update(self, u, y) -> np.ndarray:
-        """Record ``u = u(k−1)``, ``y = y(k)`` and update; returns θ̂(k)."""
+        """Record ``u = u(k−1)``, ``y = y(k)`` and update; returns θ̂(k).
+
+        Raises
+        ------
+        ValueError
+            For a non-finite u or y, or finite data whose update would leave θ̂, F or the
+            auxiliary model's output non-finite (data far from order one: an overflow). The
+            estimator is then exactly as before the call, its history included.
+        """
         u = _checks.real("u", u)
         y = _checks.real("y", y)
-        phi = self._reg.push_input(np.array([u]))[0]
+        u_past, phi = self._reg.regressor(np.array([u]))
+        phi = phi[0]
         xi_u = phi[self.na:]
         xi = np.concatenate([-self._x_past, xi_u]) if self.n_updates >= self.n_init else phi
         lam = self.forgetting
-        Fxi = self._F @ xi
-        denom = lam + phi @ Fxi
-        L = Fxi / denom
-        e = y - self._theta @ phi
-        self._theta = self._theta + L * e
-        self._F = (self._F - np.outer(L, phi @ self._F)) / lam
-        self.prediction_error = e
-        # The auxiliary model follows the estimate while its A stays stable.
-        a = self._theta[: self.na]
-        if self.na == 0 or np.all(np.abs(np.roots(np.concatenate([[1.0], a]))) < 1.0):
-            self._aux = self._theta.copy()
-        x = -self._aux[: self.na] @ self._x_past + self._aux[self.na:] @ xi_u
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            Fxi = self._F @ xi
+            denom = lam + phi @ Fxi
+            L = Fxi / denom
+            e = y - self._theta @ phi
+            theta = self._theta + L * e
+            F = (self._F - np.outer(L, phi @ self._F)) / lam
+        valid = (math.isfinite(e) and math.isfinite(denom) and denom != 0.0
+                 and np.all(np.isfinite(theta)) and np.all(np.isfinite(F)))
+        if valid:
+            # The auxiliary model follows the estimate while its A stays stable.
+            a = theta[: self.na]
+            stable = self.na == 0 or np.all(np.abs(np.roots(np.concatenate([[1.0], a]))) < 1.0)
+            aux = theta if stable else self._aux
+            with np.errstate(over="ignore", invalid="ignore"):
+                x = -aux[: self.na] @ self._x_past + aux[self.na:] @ xi_u
+            valid = math.isfinite(x)
+        if not valid:
+            raise ValueError(
+                f"update refused (u={u:.3g}, y={y:.3g}): it would make the estimate, the gain F "
+                "or the auxiliary model's output non-finite; scale inputs and outputs to order "
+                "one (see docs/adaptation.md); the estimator state is kept as before the update")
+        self._theta, self._F, self._aux = theta, F, aux.copy()
         if self.na:
             self._x_past[1:] = self._x_past[:-1]
             self._x_past[0] = x
-        self._reg.push_output(np.array([y]))
+        self._reg.record(u_past, np.array([y]))
+        self.prediction_error = float(e)
         self.n_updates += 1
         return self._theta.copy()
 

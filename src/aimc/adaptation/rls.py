@@ -29,6 +29,16 @@ Options (all may be combined)
 * a **dead zone**: no adaptation while ``|ε⁰| <= dead_zone`` (bounded noise then cannot make the
   estimate drift).
 
+Never silently non-finite
+-------------------------
+Finite data can still overflow (|φ| ≈ 1e153 with f0 = 1000 puts φᵀFφ beyond the float range),
+so the kernel checks the updated state, not only the inputs: an update is kept only if θ̂, the
+a-priori error and trace(F) are finite and every d_j and every partial sum α_j of Bierman's
+algorithm is positive and finite. Otherwise the update is *refused*, exactly like a non-finite
+input: the member keeps U, D, θ̂, λ1 and ε⁰ bit for bit (its state is copied to preallocated
+scratch space before the update and put back), and ``on_nonfinite`` decides between an error
+and a count in :attr:`RecursiveLeastSquares.skipped`. docs/adaptation.md says how to scale data.
+
 Every estimator is batch-aware: ``batch=N`` runs N independent estimators with θ̂ of shape (N, n)
 and F of shape (N, n, n) through the same compiled kernel; ``batch=None`` is one estimator with
 shapes (n,) and (n, n).
@@ -59,12 +69,44 @@ def _flag_nonfinite(phi, y, bad):
     return n_bad
 
 
+#: What the last update did to each batch member (:attr:`RecursiveLeastSquares.status_view`).
+KEPT, ERROR_ONLY, UPDATED, REFUSED = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def _restore(U, D, theta, lam, err, work, saved, b):
+    """Put member ``b``'s state back from its copy in ``work[b]`` and ``saved[b]`` (see
+    :func:`_ud_update`)."""
+    n = D.shape[1]
+    err[b] = saved[b, 0]
+    lam[b] = saved[b, 1]
+    for j in range(n):
+        D[b, j] = work[b, 3, j]
+        theta[b, j] = work[b, 4, j]
+    for i in range(n):
+        for j in range(n):
+            U[b, i, j] = work[b, 5 + i, j]
+
+
 @kernel
-def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_reset, err, work):
-    """Bierman U-D update, in place, of every batch member not flagged in ``bad``.
+def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_reset, err, work,
+               saved, status):
+    """Bierman U-D update of every batch member not flagged in ``bad``; returns how many
+    members' updates were refused.
+
+    A member's update is made only if it leaves a valid state: ε⁰, θ̂ and trace(F) finite,
+    every partial sum α_j of Bierman's algorithm and every d_j positive and finite (trace(F) =
+    Σ d_j (1 + Σ_i U_ij²) finite with every d_j > 0 finite implies U finite). Otherwise the
+    member keeps U, D, θ̂, λ1 and ε⁰ bit for bit: the update runs in place after the member's
+    state is copied into its scratch ``work[b]`` (shape (n + 5, n): rows 0–2 the algorithm's
+    f = Uᵀφ, v = D f and K = F φ; row 3 D, row 4 θ̂, rows 5 … 5 + n − 1 U) and ``saved[b]``
+    (ε⁰, λ1), and the copy is put back if the result is invalid. ``status[b]``
+    records what happened: KEPT (flagged input), ERROR_ONLY (inside the dead zone: only ε⁰
+    changes), UPDATED or REFUSED. With ``cfg[6] > 0`` (all or nothing) one refused member puts
+    every member back, so that no member changes. Nothing is allocated.
 
     cfg = [lam0 (variable-forgetting rate, 0 for constant), dead_zone, trace_min, trace_max,
-           reset_threshold, use_bounds]; ``work`` is scratch space of shape (N, 3, n).
+           reset_threshold, use_bounds, all_or_nothing].
     """
     N, n = theta.shape
     lam0 = cfg[0]
@@ -75,20 +117,34 @@ def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_rese
     use_bounds = cfg[5] > 0.0
     for b in prange(N):
         if bad[b]:
+            status[b] = KEPT
             continue
         e = y[b]
         for i in range(n):
             e -= theta[b, i] * phi[b, i]
+        if not abs(e) < _INF:
+            status[b] = REFUSED
+            continue
+        lb = lam[b]
+        # the state as it was: ε⁰, λ1, D, θ̂, U
+        saved[b, 0] = err[b]
+        saved[b, 1] = lb
         err[b] = e
         if dead_zone > 0.0 and abs(e) <= dead_zone:
+            status[b] = ERROR_ONLY
             continue
+        for j in range(n):
+            work[b, 3, j] = D[b, j]
+            work[b, 4, j] = theta[b, j]
+        for i in range(n):
+            for j in range(n):
+                work[b, 5 + i, j] = U[b, i, j]
         for j in range(n):
             s = 0.0
             for i in range(j + 1):
                 s += U[b, i, j] * phi[b, i]
             work[b, 0, j] = s  # f = Uᵀφ
             work[b, 1, j] = D[b, j] * s  # v = D f
-        lb = lam[b]
         alpha = lb + work[b, 1, 0] * work[b, 0, 0]
         D[b, 0] *= lb / alpha
         work[b, 2, 0] = work[b, 1, 0]  # K accumulates F φ
@@ -103,6 +159,9 @@ def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_rese
                 U[b, i, j] = uij + mu * work[b, 2, i]
                 work[b, 2, i] += vj * uij
             work[b, 2, j] = vj
+        # α_j only grows (it adds d_j f_j² >= 0 to α_0 = λ1 + d_0 f_0² > 0) and a non-finite
+        # one stays non-finite, so the last one tells whether all were positive and finite.
+        ok = (alpha > 0.0) & (alpha < _INF)
         for i in range(n):
             theta[b, i] += work[b, 2, i] / alpha * e
         # F(t+1) = F'/λ1, then the trace bounds and resetting.
@@ -122,6 +181,7 @@ def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_rese
             for j in range(n):
                 D[b, j] *= scale
             tr *= scale
+        ok &= tr < _INF
         if tr < reset_threshold:
             for j in range(n):
                 D[b, j] = D_reset[j]
@@ -133,10 +193,27 @@ def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_rese
                     theta[b, i] = lower[i]
                 elif theta[b, i] > upper[i]:
                     theta[b, i] = upper[i]
-        if lam0 > 0.0:
-            lam[b] = lam0 * lb + 1.0 - lam0
-
-
+        for j in range(n):
+            d = D[b, j]
+            ok &= (d > 0.0) & (d < _INF) & (abs(theta[b, j]) < _INF)
+        if ok:
+            status[b] = UPDATED
+            if lam0 > 0.0:
+                lam[b] = lam0 * lb + 1.0 - lam0
+        else:
+            status[b] = REFUSED
+            _restore(U, D, theta, lam, err, work, saved, b)
+    n_refused = 0
+    for b in range(N):
+        if status[b] == REFUSED:
+            n_refused += 1
+    if n_refused > 0 and cfg[6] > 0.0:
+        for b in prange(N):
+            if status[b] == ERROR_ONLY:
+                err[b] = saved[b, 0]
+            elif status[b] == UPDATED:
+                _restore(U, D, theta, lam, err, work, saved, b)
+    return n_refused
 
 
 def ud_factor(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -205,9 +282,13 @@ class RecursiveLeastSquares:
     batch : int, optional
         Number N of independent estimators; ``None`` for a single one.
     on_nonfinite : {"raise", "skip"}, default "raise"
-        What a non-finite φ or y does: ``"raise"`` raises ``ValueError`` and changes nothing;
-        ``"skip"`` leaves the affected batch members unchanged, updates the rest and counts the
-        skipped samples in :attr:`skipped`.
+        What a non-finite φ or y, or a *refused* update, does: ``"raise"`` raises
+        ``ValueError`` and changes no member; ``"skip"`` leaves the affected batch members
+        unchanged, updates the rest and counts the skipped samples in :attr:`skipped`. An
+        update is refused when, with finite data, it would make θ̂ or F non-finite or F lose
+        positive definiteness (some d_j <= 0 or a partial sum α_j <= 0 in the U-D form): data
+        far from order one overflow (for example |φ| of 1e152 with f0 = 1000, where φᵀFφ
+        reaches the float range). The state is checked after the update, not only the inputs.
 
     Examples
     --------
@@ -282,6 +363,7 @@ class RecursiveLeastSquares:
         self._cfg = np.array([
             0.0 if self.forgetting_rate is None else self.forgetting_rate,
             dead_zone, trace_min, trace_max, reset_threshold, use_bounds,
+            1.0 if self.on_nonfinite == "raise" else 0.0,
         ])
         if theta0 is None:
             self._theta0 = np.zeros((N, n))
@@ -292,8 +374,12 @@ class RecursiveLeastSquares:
             self._theta0 = np.broadcast_to(t0, (N, n)).copy()
         if use_bounds and np.any((self._theta0 < self._lower) | (self._theta0 > self._upper)):
             raise ValueError("theta0 must lie within bounds")
-        self._work = np.empty((N, 3, n))
+        self._work = np.empty((N, n + 5, n))  # the kernel's scratch: a copy of each state
+        self._saved = np.empty((N, 2))
         self._bad = np.zeros(N, dtype=np.bool_)
+        self._status = np.zeros(N, dtype=np.int8)
+        self._status_ro = self._status.view()
+        self._status_ro.flags.writeable = False
         self._kernel = _ud_update.pick(N)
         self.reset()
 
@@ -310,6 +396,7 @@ class RecursiveLeastSquares:
         self._theta_ro, self._err_ro = self._theta.view(), self._err.view()
         self._theta_ro.flags.writeable = False
         self._err_ro.flags.writeable = False
+        self._status[:] = KEPT
         self.skipped = np.zeros(N, dtype=np.int64)
         self.n_updates = 0
 
@@ -365,20 +452,45 @@ class RecursiveLeastSquares:
     def advance(self, phi: np.ndarray, y: np.ndarray) -> None:
         """The batch update without shape checks, for controllers that own the arrays.
 
-        ``phi`` (N, n) and ``y`` (N,) must be C-contiguous float64; non-finite members are
-        handled as in :meth:`update`.
+        ``phi`` (N, n) and ``y`` (N,) must be C-contiguous float64; non-finite members and
+        refused updates are handled as in :meth:`update`, and :attr:`status_view` says what
+        happened to each member.
         """
-        if _flag_nonfinite(phi, y, self._bad):
-            bad = np.flatnonzero(self._bad)
+        n_bad = _flag_nonfinite(phi, y, self._bad)
+        if n_bad and self.on_nonfinite == "raise":
+            raise ValueError(self._message("non-finite regressor or measurement", self._bad,
+                                           "the estimator state is unchanged"))
+        n_refused = self._kernel(self._U, self._D, self._theta, self._lam, phi, y, self._bad,
+                                 self._cfg, self._lower, self._upper, self._U_reset,
+                                 self._D_reset, self._err, self._work, self._saved,
+                                 self._status)
+        if n_refused:
+            refused = self._status == REFUSED
             if self.on_nonfinite == "raise":
-                raise ValueError(
-                    f"non-finite regressor or measurement for batch members {bad.tolist()[:10]}: "
-                    "the estimator state is unchanged"
-                )
-            self.skipped[bad] += 1
-        self._kernel(self._U, self._D, self._theta, self._lam, phi, y, self._bad, self._cfg,
-                     self._lower, self._upper, self._U_reset, self._D_reset, self._err, self._work)
+                big = max(float(np.max(np.abs(phi[refused]))), float(np.max(np.abs(y[refused]))))
+                raise ValueError(self._message(
+                    "update refused", refused,
+                    "it would make the estimate or the covariance F non-finite, or F not "
+                    f"positive definite (data up to {big:.3g} in magnitude; scale regressors and "
+                    "outputs to order one and f0 to about 1/|phi|^2, see docs/adaptation.md); "
+                    "the estimator state is kept as before the update"))
+            self.skipped[refused] += 1
+        if n_bad:
+            self.skipped[self._bad] += 1
         self.n_updates += 1
+
+    def _message(self, what: str, members: np.ndarray, consequence: str) -> str:
+        if self.batch is None:
+            return f"{what}: {consequence}"
+        return f"{what} for batch members {np.flatnonzero(members).tolist()[:10]}: {consequence}"
+
+    @property
+    def status_view(self) -> np.ndarray:
+        """What the last update did to each member, (N,) int8, read-only view: :data:`KEPT`
+        (non-finite data, skipped), :data:`ERROR_ONLY` (inside the dead zone: only ε⁰
+        changed), :data:`UPDATED` or :data:`REFUSED` (the update would have left an invalid
+        state, so none was made)."""
+        return self._status_ro
 
     @property
     def theta_view(self) -> np.ndarray:
@@ -404,16 +516,10 @@ class RecursiveLeastSquares:
         Raises
         ------
         ValueError
-            On wrong shapes, or (``on_nonfinite="raise"``) a non-finite φ or y; the state is then
-            unchanged.
+            On wrong shapes, or (``on_nonfinite="raise"``) a non-finite φ or y, or finite data
+            whose update would leave θ̂ or F non-finite or F not positive definite (data far
+            from order one: an overflow); the state of every member is then unchanged.
         """
         phi, y = self._inputs(phi, y)
-        try:
-            self.advance(np.ascontiguousarray(phi), np.ascontiguousarray(y))
-        except ValueError:
-            if self.batch is None:
-                raise ValueError(
-                    "non-finite regressor or measurement: the estimator state is unchanged"
-                ) from None
-            raise
+        self.advance(np.ascontiguousarray(phi), np.ascontiguousarray(y))
         return self._out(self._theta)

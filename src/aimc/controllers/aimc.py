@@ -35,7 +35,11 @@ The supervisor accepts θ̂ only when
   ω = 1/λ, lies within ``gain_range`` times the nominal model's (a zero near z = 1, or an
   estimate whose high-frequency gain has collapsed, fails here) — ``gain``.
 
-Otherwise the status is ``updated``. Everything runs as compiled kernels over the batch.
+Otherwise the status is ``updated``. A sample the estimator cannot use — finite data whose
+update would overflow its state (signals far from order one, see docs/adaptation.md), or
+non-finite filtered data — is not an error in flight: the estimator keeps that member's
+estimate (its ``on_nonfinite="skip"`` mode, counted in ``rls.skipped``), the model in use stays,
+and the status is ``refused``. Everything runs as compiled kernels over the batch.
 """
 
 from __future__ import annotations
@@ -49,19 +53,22 @@ from numba import prange
 from .. import _checks
 from .._jit import kernel
 from ..adaptation.filter_law import AdaptiveFilterLaw
-from ..adaptation.rls import RecursiveLeastSquares
+from ..adaptation.rls import KEPT, REFUSED, RecursiveLeastSquares
 from ..design.discrete import _quadratic_roots, design_kernel
 from ..models.arx import ARX
 from .imc import IMC
 from .mrac import MRAC
 
-STATUS = ("updated", "insufficient-excitation", "unstable", "gain", "non-invertible")
+STATUS = ("updated", "insufficient-excitation", "unstable", "gain", "non-invertible", "refused")
 
 
 @kernel
 def supervise_kernel(theta, err, phi, y, J, weight, margin, na, pole_limit, gain0, gain_lo, gain_hi,
-                     zc_re, zc_im, gainc, a, b, status, counts):
+                     zc_re, zc_im, gainc, a, b, rls_status, status, counts):
     """Accept θ̂ into the internal model (a, b) member by member, or keep the old one.
+
+    A member whose estimator refused or skipped the sample (``rls_status`` KEPT or REFUSED of
+    :mod:`aimc.adaptation.rls`) keeps its model and its error averages: status ``refused``.
 
     J[:, 0] and J[:, 1] are exponentially weighted (``weight``, the estimator's forgetting
     factor) mean squared a-priori prediction errors of the estimate (``err``) and of the model
@@ -71,6 +78,9 @@ def supervise_kernel(theta, err, phi, y, J, weight, margin, na, pole_limit, gain
     """
     N, p = theta.shape
     for m in prange(N):
+        if rls_status[m] == KEPT or rls_status[m] == REFUSED:
+            status[m] = 5
+            continue
         e_mod = y[m]
         for i in range(na):
             e_mod -= a[m, i] * phi[m, i]
@@ -173,6 +183,18 @@ class EstimatorOptions:
     bounds: object = None
     dead_zone: float = 0.0
 
+    def __post_init__(self):
+        # the scalar options here; reset_covariance and bounds depend on the model's size and
+        # are checked when the controller builds its estimator
+        _checks.positive("f0", self.f0)
+        if self.forgetting_rate is not None:
+            _checks.in_range("forgetting_rate", self.forgetting_rate, 0.0, 1.0, low_open=True,
+                             high_open=True)
+        for name in ("trace_min", "trace_max", "reset_threshold"):
+            if getattr(self, name) is not None:
+                _checks.positive(name, getattr(self, name))
+        _checks.nonnegative("dead_zone", self.dead_zone)
+
 
 @dataclass(frozen=True)
 class SupervisorOptions:
@@ -202,7 +224,11 @@ def _prefilter_poles(prefilter, dt: float) -> tuple[tuple | None, float, float |
     """(corners, high-pass pole, low-pass pole or None) of the estimator's data filter."""
     if prefilter is None:
         return None, 0.0, None
-    corners = np.atleast_1d(np.asarray(prefilter, dtype=float))
+    try:
+        corners = np.atleast_1d(np.asarray(prefilter, dtype=float))
+    except (TypeError, ValueError):
+        raise TypeError("prefilter must be a high-pass corner (rad/s) or a pair (high-pass, "
+                        f"low-pass) of numbers; got {prefilter!r}") from None
     if corners.shape not in ((1,), (2,)) or not np.all(np.isfinite(corners)) \
             or np.any(corners <= 0) or (len(corners) == 2 and corners[1] <= corners[0]):
         raise ValueError("prefilter must be a high-pass corner > 0 (rad/s) or a pair "
@@ -260,6 +286,13 @@ class AIMC(IMC):
                  estimator: EstimatorOptions | None = None,
                  supervisor: SupervisorOptions | None = None,
                  zero_radius: float = 1.0, ringing_distance: float = 0.5):
+        # the options of the adaptive part are checked before anything is designed
+        self.forgetting = _checks.in_range("forgetting", forgetting, 0.0, 1.0, low_open=True)
+        _options_type("structure", structure, ModelStructure)
+        _options_type("estimator", estimator, EstimatorOptions)
+        _options_type("supervisor", supervisor, SupervisorOptions)
+        self._law_options = _switch_options("adaptive_lambda", adaptive_lambda, _LAW_OPTIONS)
+        self._mrac_options = _switch_options("mrac", mrac, _MRAC_OPTIONS)
         super().__init__(nominal, lam, dt, n, batch=batch, delay=delay, limits=limits,
                          rate_limit=rate_limit, zero_radius=zero_radius,
                          ringing_distance=ringing_distance)
@@ -272,26 +305,28 @@ class AIMC(IMC):
         self._coefficients(self.model, self.design)
         self.estimator = estimator or EstimatorOptions()
         self.supervisor = supervisor or SupervisorOptions()
-        self.forgetting = float(forgetting)
+        # "skip": a sample the estimator cannot use (an update that would overflow its state)
+        # leaves that member's estimate as it was; the supervisor counts it as "refused".
         self.rls = RecursiveLeastSquares(na + nb, theta0=self._theta0, batch=self.size,
-                                         forgetting=forgetting, **asdict(self.estimator))
+                                         forgetting=self.forgetting, on_nonfinite="skip",
+                                         **asdict(self.estimator))
         self.gain0 = nominal_model.dcgain()
         self._zc = complex(np.exp(-1j * self.dt / self.lam))  # z⁻¹ at ω = 1/λ
         self._gainc = float(abs(nominal_model.frequency_response([1.0 / self.lam])[0]))
         self.prefilter, self._hp_pole, self._lp_pole = _prefilter_poles(prefilter, self.dt)
-        self.law = self._filter_law(adaptive_lambda)
-        self.mrac = self._compensation(mrac)
+        self.law = self._filter_law(self._law_options)
+        self.mrac = self._compensation(self._mrac_options)
         self.reset()
 
-    def _filter_law(self, adaptive_lambda) -> AdaptiveFilterLaw | None:
-        if not adaptive_lambda:
+    def _filter_law(self, options: dict | None) -> AdaptiveFilterLaw | None:
+        if options is None:
             return None
         opts = {"lam_max": 5 * self.lam}
-        opts.update(adaptive_lambda if isinstance(adaptive_lambda, dict) else {})
+        opts.update(options)
         return AdaptiveFilterLaw(self.lam, self.dt, batch=self.size, **opts)
 
-    def _compensation(self, mrac) -> MRAC | None:
-        if not mrac:
+    def _compensation(self, options: dict | None) -> MRAC | None:
+        if options is None:
             return None
         # Adaptation ten times slower than the closed loop (λ plus the dead time), scaled by the
         # nominal gain; bounds of ±1/|K| on the gain and ±1/|K| on the offset (unit-sized
@@ -300,7 +335,7 @@ class AIMC(IMC):
         tau = 10.0 * (self.lam + self.model.nk * self.dt)
         opts = {"gamma": 1.0 / (k0 * tau), "terms": ("uc", "1"),
                 "bounds": (-np.ones(3) / k0, np.ones(3) / k0)}
-        opts.update(mrac if isinstance(mrac, dict) else {})
+        opts.update(options)
         return MRAC(self.design.reference_model(), self.dt, sign=math.copysign(1.0, self.gain0),
                     batch=self.size, **opts)
 
@@ -382,8 +417,8 @@ class AIMC(IMC):
         self._supervise(self.rls.theta_view, self.rls.prediction_error_view, self._phi, y_data,
                         self._J, self.forgetting, sup.margin, self.model.na, sup.pole_limit,
                         self.gain0, sup.gain_range[0], sup.gain_range[1], self._zc.real,
-                        self._zc.imag, self._gainc, self._a, self._b, self._status,
-                        self._counts)
+                        self._zc.imag, self._gainc, self._a, self._b, self.rls.status_view,
+                        self._status, self._counts)
         self._design(self._a, self._b, self.model.nk, self._alpha, self.n, self.zero_radius,
                      self.ringing_distance, self._q_num, self._q_den, self._g_plus, self._zr,
                      self._zi, self._inv, self._work)
@@ -412,6 +447,34 @@ class AIMC(IMC):
         if member >= self.size:
             raise ValueError(f"member must be < {self.size} (the batch); got {member}")
         return ARX(self._a[member], self._b[member], self.model.nk, self.dt)
+
+
+#: Options a dict may pass to the filter law and to the MRAC compensation (the rest is set here).
+_LAW_OPTIONS = ("lam_min", "lam_max", "settle_band", "settle_time", "ym_floor", "kappa", "memory",
+                "step_threshold")
+_MRAC_OPTIONS = ("gamma", "terms", "bounds", "theta0")
+
+
+def _options_type(name: str, value, cls) -> None:
+    """Refuse an options object of the wrong type (``None`` takes the defaults)."""
+    if value is not None and not isinstance(value, cls):
+        article = "an" if cls.__name__[0] in "AEIOU" else "a"
+        raise TypeError(f"{name} must be {article} {cls.__name__} (or None for the defaults); "
+                        f"got {value!r} ({type(value).__name__})")
+
+
+def _switch_options(name: str, value, allowed: tuple[str, ...]) -> dict | None:
+    """``False`` → None (off), ``True`` → {} (defaults), a dict of known options → itself."""
+    if isinstance(value, bool | np.bool_):
+        return {} if value else None
+    if isinstance(value, dict):
+        unknown = sorted(map(str, set(value) - set(allowed)))
+        if unknown:
+            raise TypeError(f"{name} got unknown option(s) {', '.join(unknown)}; allowed: "
+                            f"{', '.join(allowed)}")
+        return dict(value)
+    raise TypeError(f"{name} must be True, False or a dict of options; got {value!r} "
+                    f"({type(value).__name__})")
 
 
 def _checked_structure(s: ModelStructure, nominal: ARX) -> ModelStructure:
