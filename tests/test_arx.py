@@ -4,7 +4,7 @@ import control
 import numpy as np
 import pytest
 
-from aimc import ARX
+from aimc import ARX, SimulationError
 
 PAPER = ARX(a=[1.5, 0.6], b=[2.0, -1.4], nk=1)
 
@@ -82,3 +82,23 @@ def test_bad_input():
         ARX.from_tf(control.tf([1.0], [1.0, 1.0]))
     with pytest.raises(ValueError, match="causal"):
         ARX.from_tf(control.tf([1.0, 0.0, 0.0], [1.0, 0.5], 1.0))
+
+
+def test_simulating_an_unstable_model_into_overflow_names_the_sample():
+    m = ARX(a=[-2.0], b=[1.0], nk=1, dt=0.5)  # y(k) = 2 y(k−1) + u(k−1): pole at 2
+    y = m.simulate(np.ones(100))  # growing, but finite: returned
+    assert y[-1] == 2.0**99 - 1
+    with pytest.raises(SimulationError, match=r"non-finite at sample (\d+) .*unstable") as info:
+        m.simulate(np.ones(2000))
+    # y(k) = 2^k − 1: y(1023) ≈ 2^1023 is the last finite double of this sequence
+    assert info.value.step == 1024 and info.value.time == 512.0
+    assert isinstance(info.value, ValueError)
+    batch = np.ones((3, 2000))
+    batch[1] = 0.0  # member 1 stays at rest
+    with pytest.raises(SimulationError, match=r"batch members \[0, 2\]"):
+        m.simulate(batch)
+
+
+def test_inputs_beyond_the_float_range_are_refused_for_a_stable_model():
+    with pytest.raises(SimulationError, match=r"sample 1 .*too large"):
+        ARX(a=[0.5], b=[10.0]).simulate(np.full(5, 1e308))

@@ -13,6 +13,18 @@ import numbers
 import numpy as np
 
 
+class SimulationError(ValueError):
+    """A simulation produced a non-finite signal; ``step``, ``time`` and ``members`` say where.
+
+    Raised by :func:`aimc.simulate` and :meth:`aimc.ARX.simulate` (defined here so that every
+    layer shares it; importable as ``aimc.SimulationError``).
+    """
+
+    def __init__(self, message: str, step: int, time: float, members: list[int]):
+        super().__init__(message)
+        self.step, self.time, self.members = step, time, members
+
+
 def real(name: str, value: object) -> float:
     """Return ``value`` as a finite float, or raise naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real | np.floating | np.integer):

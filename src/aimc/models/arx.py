@@ -183,15 +183,42 @@ class ARX:
         Returns
         -------
         numpy.ndarray, shape (..., N)
+
+        Raises
+        ------
+        aimc.SimulationError
+            (a ``ValueError``) if the output becomes non-finite — an unstable model run for too
+            long, or inputs beyond the float range — naming the first such sample. A growing
+            output that stays finite is returned: an unstable model simulated briefly is
+            legitimate.
         """
         u = _checks.finite_array("u", u)
-        y = signal.lfilter(self.b_poly, self.a_poly, u, axis=-1)
         if e is not None:
             e = _checks.finite_array("e", e)
             if e.shape != u.shape:
                 raise ValueError(f"e must have the shape of u {u.shape}; got {e.shape}")
-            y = y + signal.lfilter([1.0], self.a_poly, e, axis=-1)
+        with np.errstate(over="ignore", invalid="ignore"):
+            y = signal.lfilter(self.b_poly, self.a_poly, u, axis=-1)
+            if e is not None:
+                y = y + signal.lfilter([1.0], self.a_poly, e, axis=-1)
+        if not np.all(np.isfinite(y)):
+            self._nonfinite(y)
         return y
+
+    def _nonfinite(self, y: np.ndarray):
+        """Raise a :class:`~aimc.SimulationError` at the first sample where ``y`` is not finite.
+        """
+        bad = ~np.isfinite(y.reshape(-1, y.shape[-1]))
+        k = int(np.min(np.argmax(bad, axis=1)[bad.any(axis=1)]))
+        members = np.flatnonzero(bad[:, k]).tolist()
+        rho = float(np.max(np.abs(self.poles()))) if self.na else 0.0
+        where = f" for batch members {members[:10]}" if y.ndim > 1 else ""
+        cause = (f"the model is unstable (largest pole magnitude {rho:.6g} > 1)" if rho >= 1.0
+                 else "the input or the coefficients are too large for the float range")
+        raise _checks.SimulationError(
+            f"ARX.simulate: the output became non-finite at sample {k} (t = {k * self.dt:g} s)"
+            f"{where}: {cause}; shorten the input (a growing but finite output is returned)",
+            step=k, time=k * self.dt, members=members)
 
     def __repr__(self) -> str:
         return (

@@ -25,16 +25,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _checks
+from .._checks import SimulationError
 from .metrics import step_metrics
 from .plants import Plant, as_plant
-
-
-class SimulationError(ValueError):
-    """A run produced a non-finite signal; ``step``, ``time`` and ``members`` say where."""
-
-    def __init__(self, message: str, step: int, time: float, members: list[int]):
-        super().__init__(message)
-        self.step, self.time, self.members = step, time, members
 
 
 @dataclass(frozen=True)
