@@ -81,3 +81,36 @@ def test_property_bisection_matches_closed_form(T, theta, frac):
     lm = delay_error_bound(frac * theta)
     lam = robust_lambda(m, uncertainty=lm, omega=w)
     assert lam == pytest.approx(closed_form(lm(w), w, 1), rel=1e-6)
+
+
+def test_a_bound_growing_faster_than_the_filter_rolls_off_is_refused():
+    # l_m = 0.5 + ω² grows like ω², |f|⁻¹ = |1 + jωλ| only like ω: no λ works with n = 1
+    # (this used to return the grid's edge, λ ≈ 1/ω_max)
+    m = FOPTD(1.0, 10.0, 2.0)
+
+    def lm(w):
+        return 0.5 + np.asarray(w) ** 2
+
+    with pytest.raises(ValueError, match=r"filter order n=1: \|Gm\+ f\|·l_m does not fall below 1 "
+                                         r"at high frequency.*n >= 2"):
+        robust_lambda(m, uncertainty=lm, n=1)
+    # with n = 2, (0.5 + ω²) < 1 + ω²λ² at every ω exactly when λ >= 1 (by hand)
+    assert robust_lambda(m, uncertainty=lm, n=2) == pytest.approx(1.0, rel=1e-6)
+
+
+def test_the_condition_binding_above_the_grid_extends_it():
+    # l_m = 0.5 + ω with n = 1: λ² >= ((0.5 + ω)² − 1)/ω², largest at ω = 1.5: λ = 2/√3; a grid
+    # that stops at 1 rad/s misses that frequency
+    m = FOPTD(1.0, 10.0, 2.0)
+    lam = robust_lambda(m, uncertainty=lambda w: 0.5 + np.asarray(w), n=1,
+                        omega=np.logspace(-3, 0, 2000))
+    assert lam == pytest.approx(2.0 / np.sqrt(3.0), rel=1e-4)
+
+
+def test_the_answer_is_robust_beyond_the_grid():
+    m = FOPTD(1.0, 5.0, 2.0)
+    lm = delay_error_bound(0.6)
+    lam = robust_lambda(m, uncertainty=lm)
+    w = np.logspace(-6, 12, 200000)
+    assert np.max(np.abs(design_imc(m, lam * (1 + 1e-6)).complementary_sensitivity(w)) * lm(w)) \
+        < 1.0

@@ -293,19 +293,33 @@ def design_imc(G, lam: float, delay: float = 0.0, n: int | None = None) -> IMCDe
     return IMCDesign(model=model, lam=lam, filter_order=n, factorization=fac, q=q)
 
 
-def _uncertainty_response(uncertainty, omega: np.ndarray) -> np.ndarray:
+def _uncertainty_response(uncertainty, omega: np.ndarray, *, check: bool = True) -> np.ndarray:
     if isinstance(uncertainty, control.TransferFunction):
         check_tf("uncertainty", uncertainty)
-        return np.abs(_evaluate(uncertainty, omega))
+        with np.errstate(over="ignore", invalid="ignore"):
+            return np.abs(_evaluate(uncertainty, omega))
     if callable(uncertainty):
-        lm = np.abs(np.asarray(uncertainty(omega), dtype=complex)) * np.ones_like(omega)
-        if not np.all(np.isfinite(lm)):
-            raise ValueError("uncertainty(omega) returned non-finite values")
+        with np.errstate(over="ignore", invalid="ignore"):
+            lm = np.abs(np.asarray(uncertainty(omega), dtype=complex)) * np.ones_like(omega)
+        if lm.shape != omega.shape:
+            raise ValueError(f"uncertainty(omega) must return one value per frequency, shape "
+                             f"{omega.shape}; got shape {lm.shape}")
+        if check and not np.all(np.isfinite(lm)):
+            raise ValueError("uncertainty(omega) returned non-finite values on the frequency grid "
+                             f"[{omega.min():.3g}, {omega.max():.3g}] rad/s")
         return lm
     raise TypeError(
         "uncertainty must be a callable l_m(omega) or a control.TransferFunction; got "
         f"{type(uncertainty).__name__}"
     )
+
+
+#: Decades above the frequency grid on which robust_lambda checks that the condition no longer
+#: binds, and how many times it extends the grid by them.
+TAIL_DECADES, TAIL_EXTENSIONS = 8.0, 3
+#: Above the grid a product within this of 1 counts as below 1: a bound that approaches 1 from
+#: below (an unmodelled lag, τω/|1 + jτω|) rounds to exactly 1 at high enough frequency.
+TAIL_ROUNDING = 1e-12
 
 
 def robust_lambda(
@@ -323,6 +337,13 @@ def robust_lambda(
     bisection. The left side falls monotonically as λ grows (|f| does at every ω > 0), so the
     bisection bracket is valid.
 
+    A grid is finite, so the answer is checked above it: |Gm+| = 1 (an all-pass), hence the
+    condition reads ``l_m(ω) < |1 + jωλ|^n`` and binds only where l_m >= 1. On
+    ``TAIL_DECADES`` decades above the grid the product ``|Gm+ f| l_m`` at the λ found must stay
+    below 1; where it does not, those frequencies join the grid and λ is found again (up to
+    ``TAIL_EXTENSIONS`` times). If l_m grows faster than ω^n at the top of the checked range,
+    no λ satisfies the condition with this filter order and the function refuses.
+
     Parameters
     ----------
     G : control.TransferFunction or DelayedTF
@@ -338,7 +359,7 @@ def robust_lambda(
         The frequency grid (rad/s). Default: 20000 points spanning the model's corners by four
         decades each side.
     rtol : float, default 1e-9
-        Relative tolerance of the bisection.
+        Relative tolerance of the bisection, in (0, 1).
 
     Returns
     -------
@@ -350,22 +371,74 @@ def robust_lambda(
     ------
     ValueError
         If ``l_m(0) >= 1``: the model's steady-state gain may be wrong by 100 % or more, and no
-        filter with ``f(0) = 1`` can make the loop robustly stable.
+        filter with ``f(0) = 1`` can make the loop robustly stable; or if l_m grows faster than
+        ω^n at high frequency, so that ``|Gm+ f| l_m`` does not fall below 1 for any λ with the
+        filter order n in use (a higher n is needed).
     """
     if uncertainty is None:
         raise TypeError("robust_lambda() needs the uncertainty bound l_m (a callable or a TF)")
+    rtol = _checks.in_range("rtol", rtol, 0.0, 1.0, low_open=True, high_open=True)
     model = as_model(G, delay)
     design = design_imc(model, 1.0, n=n)
     n = design.filter_order
     w = frequency_grid(model, points=20000, decades=4.0) if omega is None else omega
     w = _checks.finite_array("omega", w, ndim=1)
-    lm = _uncertainty_response(uncertainty, w)
+    if w.size == 0 or np.any(w < 0.0):
+        raise ValueError(f"omega must be a non-empty grid of frequencies >= 0 (rad/s); got {w}")
     lm0 = float(_uncertainty_response(uncertainty, np.zeros(1))[0])
-    if lm0 >= 1.0:
+    if not lm0 < 1.0:
         raise ValueError(
             f"the uncertainty bound at steady state is l_m(0) = {lm0:g} >= 1: no filter with "
             "f(0) = 1 satisfies |Gm+ f| l_m < 1 there, so no λ is robustly stable"
         )
+    lam = 0.0
+    for _ in range(TAIL_EXTENSIONS + 1):
+        lam = _bisect_lambda(design, uncertainty, w, n, rtol)
+        top = float(np.max(w))
+        tail = np.logspace(np.log10(max(top, 1e-300)), np.log10(max(top, 1e-300)) + TAIL_DECADES,
+                           int(50 * TAIL_DECADES) + 1)[1:]
+        lm = _uncertainty_response(uncertainty, tail, check=False)
+        ratio = _ratio(design, lm, tail, lam, n)
+        if np.all(ratio < 1.0 + TAIL_ROUNDING):
+            return lam
+        _refuse_if_unbounded(tail, lm, n)
+        w = np.concatenate([w, tail])
+    raise ValueError(
+        f"the robust stability condition still binds {TAIL_EXTENSIONS * TAIL_DECADES:g} decades "
+        f"above the frequency grid (up to {float(np.max(w)):.3g} rad/s) for filter order n={n}: "
+        "|Gm+ f|·l_m does not fall below 1 at high frequency; use a higher n or a bound l_m "
+        "that levels off"
+    )
+
+
+def _ratio(design: IMCDesign, lm: np.ndarray, w: np.ndarray, lam: float, n: int) -> np.ndarray:
+    """|Gm+(jω) f(jω)| l_m(ω) for the filter time constant ``lam`` (non-finite l_m → inf)."""
+    g_plus = np.abs(design.factorization.g_plus_response(w))
+    with np.errstate(over="ignore", invalid="ignore"):
+        r = g_plus * lm * np.abs(1.0 + 1j * w * lam) ** (-n)
+    return np.where(np.isfinite(r), r, np.inf)
+
+
+def _refuse_if_unbounded(w: np.ndarray, lm: np.ndarray, n: int) -> None:
+    """Refuse when l_m grows faster than ω^n over the last decade of ``w`` (or overflows)."""
+    last = w >= w[-1] / 10.0
+    if np.all(np.isfinite(lm[last])) and np.all(lm[last] > 0.0):
+        slope = float(np.log(lm[-1] / lm[last][0]) / np.log(w[-1] / w[last][0]))
+        if slope <= n + 1e-3 or lm[-1] < 1.0:
+            return
+        grows = f"grows like ω^{slope:.3g} up to {w[-1]:.3g} rad/s"
+    else:
+        grows = f"overflows below {w[-1]:.3g} rad/s"
+    raise ValueError(
+        f"no λ is robustly stable with filter order n={n}: |Gm+ f|·l_m does not fall below 1 "
+        f"at high frequency — l_m(ω) {grows}, faster than |1/f| = |1 + jωλ|^{n} for any λ; use "
+        f"a higher filter order n (n >= {n + 1}) or a bound l_m that levels off"
+    )
+
+
+def _bisect_lambda(design: IMCDesign, uncertainty, w: np.ndarray, n: int, rtol: float) -> float:
+    """The smallest λ with ``max_ω |Gm+ f| l_m < 1`` on the grid ``w``."""
+    lm = _uncertainty_response(uncertainty, w)
     g_plus = np.abs(design.factorization.g_plus_response(w))
 
     def worst(lam):
@@ -373,11 +446,15 @@ def robust_lambda(
 
     if worst(0.0) < 1.0:
         return 0.0
-    hi = 1.0 / float(np.min(w[w > 0]))
+    positive = w[w > 0]
+    hi = 1.0 / float(np.min(positive)) if positive.size else 1.0
     while worst(hi) >= 1.0:
         hi *= 2.0
         if hi > 1e12:
-            raise ValueError("no λ below 1e12 s satisfies the robust stability condition")
+            raise ValueError(
+                f"no λ below 1e12 s satisfies the robust stability condition with filter order "
+                f"n={n} on the grid up to {float(np.max(w)):.3g} rad/s: |Gm+ f|·l_m does not "
+                "fall below 1 there; use a higher n")
     lo = 0.0
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
