@@ -316,3 +316,49 @@ def test_aimc_refuses_bad_options_at_construction(kwargs, error, match):
 def test_estimator_options_are_checked_when_made(kwargs, match):
     with pytest.raises(ValueError, match=match):
         EstimatorOptions(**kwargs)
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"controller": None}, TypeError, r"controller must be a controller with reset\(\) and "
+                                      r"step\(r, y\).*lacks reset\(\), step\(\)"),
+    ({"controller": object()}, TypeError, "controller must be a controller"),
+    ({"plant": None}, TypeError, "plant must be an FOPTD"),
+    ({"seed": "seven"}, TypeError, "seed must be an int, a sequence of ints or None"),
+    ({"seed": 1.5}, TypeError, "seed must be an int"),
+    ({"disturbance": 3.0}, TypeError, "disturbance must be a Disturbance"),
+    ({"t_final": 1e300}, ValueError, r"t_final / dt = 2e\+300 samples"),
+])
+def test_simulate_refuses_bad_arguments_naming_them(kwargs, error, match):
+    args = {"plant": NOMINAL, "controller": IMC(NOMINAL, 2.0, DT), "t_final": 5.0, "dt": DT}
+    with pytest.raises(error, match=match):
+        simulate(**{**args, **kwargs})
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"reference_model": "ab"}, TypeError, "reference_model must be a pair"),
+    ({"reference_model": None}, TypeError, "reference_model must be a pair"),
+    ({"reference_model": (math.nan, 1.0)}, ValueError, "reference_model am must be finite"),
+    ({"terms": 3}, TypeError, "terms must be a tuple"),
+    ({"bounds": [1.0]}, TypeError, r"bounds must be a pair \(lower, upper\)"),
+    ({"bounds": ([1.0, 1.0, 1.0], [0.0, 0.0])}, ValueError, "bounds upper must be a number"),
+    ({"gamma": 1e300, "dt": 1e10}, ValueError, "gamma·dt must be a positive finite step"),
+])
+def test_mrac_refuses_bad_options_naming_them(kwargs, error, match):
+    args = {"reference_model": (2.0, 2.0), "dt": DT}
+    with pytest.raises(error, match=match):
+        MRAC(**{**args, **kwargs})
+
+
+def test_step_at_checks_its_arguments_when_made():
+    with pytest.raises(TypeError, match="t0 must be a real number"):
+        step_at("soon")
+
+
+def test_mrac_takes_a_single_term_as_a_string():
+    assert MRAC((2.0, 2.0), DT, terms="uc").terms == ("uc",)
+
+
+def test_a_checked_step_refuses_a_nonfinite_output():
+    pid = PID(PIDGains(1e300, 1.0), DT)
+    with pytest.raises(ValueError, match=r"controller output became non-finite .*r and y up to"):
+        pid.step(1e300, -1e300)

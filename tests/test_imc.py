@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aimc import FOPTD, SOPTD, DelayedTF, design_imc, factorize, imc_pid
+from aimc import FOPTD, SOPTD, DelayedTF, design_imc, design_imc_discrete, factorize, imc_pid
 
 W = np.logspace(-3, 2, 300)
 
@@ -171,3 +171,15 @@ def test_property_allpass_rule_equals_design_on_pade_model(K, T, theta, lam):
     c_design = design_imc(rational, lam).feedback_controller()
     c_rule = imc_pid(K, T, theta, lam, variant="allpass").to_tf()
     np.testing.assert_allclose(evaluate(c_design, w), evaluate(c_rule, w), rtol=1e-6)
+
+
+@pytest.mark.parametrize(("T", "shown"), [(1e300, r"\[-1e-300\]"), (1e12, r"\[-1e-12\]")])
+def test_a_time_constant_too_long_to_tell_from_an_integrator_is_shown_as_it_is(T, shown):
+    # the pole -1/T used to be printed rounded to six decimals: "poles [-0.0]"
+    with pytest.raises(ValueError, match=shown + r" on the imaginary axis.*integrator"):
+        design_imc(FOPTD(1.0, T, 1.0), 1.0)
+
+
+def test_a_sampled_pole_at_one_says_why():
+    with pytest.raises(ValueError, match=r"pole\(s\) 1 with \|z\| = 1 >= 1 — a pole at z = 1"):
+        design_imc_discrete(FOPTD(1.0, 1e300, 0.0).discretize(0.1), 1.0)

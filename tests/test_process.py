@@ -125,3 +125,18 @@ def test_delayed_tf_refuses_improper_discrete_and_nonfinite():
         DelayedTF([1.0, 2.0])
     with pytest.raises(ValueError, match="delay must be >= 0"):
         DelayedTF(control.tf([1.0], [1.0, 1.0]), -1.0)
+
+
+def test_discretisation_refuses_steps_the_floats_cannot_carry_naming_dt():
+    m = FOPTD(1.0, 10.0, 2.0)
+    with pytest.raises(ValueError, match=r"dead time 2 s is 2e\+300 samples of dt=1e-300 s"):
+        m.discretize(1e-300)  # used to return nk ≈ 2e300
+    with pytest.raises(ValueError, match=r"discretisation at dt=1e\+300 s is not finite"):
+        m.discretize(1e300)  # used to say "num_q must contain only finite values"
+    assert m.discretize(0.1).nk == 21  # a sensible step is unaffected
+
+
+def test_as_model_names_the_argument():
+    from aimc.models.process import as_model
+    with pytest.raises(TypeError, match="plant must be a process model"):
+        as_model(None, 0.0, "plant")

@@ -14,6 +14,7 @@ from aimc import (
     PIDGains,
     amigo_pi,
     amigo_pid,
+    design_imc,
     imc_pi,
     imc_pid,
     simc_pi,
@@ -167,3 +168,26 @@ def test_property_imc_pid_nominal_closed_loop_is_gplus_f(K, T, theta, lam):
     loop = gains.response(w) * np.asarray(model.pade(1)(1j * w)).ravel()
     np.testing.assert_allclose(loop / (1 + loop), (1 - theta * 1j * w / 2) / (lam * 1j * w + 1),
                                rtol=1e-8)
+
+
+@pytest.mark.parametrize("rule", [imc_pid, lambda K, T, theta, lam: design_imc(
+    FOPTD(K, T, theta), lam)])
+def test_lambda_equal_to_a_zero_dead_time_names_the_cause(rule):
+    # the "tight" λ = θ of a process without dead time is 0: the message says so
+    with pytest.raises(ValueError, match=r"lam must be > 0; got 0.0; the process has no dead "
+                                         r"time \(theta = 0\)"):
+        rule(2.0, 10.0, 0.0, 0.0)
+    rule(2.0, 10.0, 0.0, 1.0)  # θ = 0 itself is fine wherever λ > 0 is given
+
+
+def test_tight_simc_and_amigo_without_dead_time_name_theta():
+    with pytest.raises(ValueError, match="tau_c = theta = 0"):
+        simc_pi(2.0, 10.0, 0.0)
+    with pytest.raises(ValueError, match=r"theta must be > 0 for the AMIGO rules.*got theta = 0"):
+        amigo_pi(2.0, 10.0, 0.0)
+    assert simc_pi(2.0, 10.0, 0.0, tau_c=2.0).kp == pytest.approx(10.0 / (2.0 * 2.0))
+
+
+def test_pid_gains_refuse_a_non_number_ti_naming_it():
+    with pytest.raises(TypeError, match="ti must be a real number"):
+        PIDGains(1.0, "5")

@@ -43,6 +43,18 @@ def positive(name: str, value: object) -> float:
     return x
 
 
+def filter_lambda(value: object, theta: float) -> float:
+    """Return the IMC filter time constant λ (argument ``lam``) as a float > 0; a λ <= 0 for a
+    process without dead time (``theta`` = 0) says that the common choice λ = θ is 0 there."""
+    x = real("lam", value)
+    if x <= 0.0:
+        hint = ("; the process has no dead time (theta = 0), so the 'tight' choice λ = θ is 0 "
+                "too: give λ > 0 explicitly (for example a fraction of the time constant)"
+                if theta == 0.0 else "")
+        raise ValueError(f"lam must be > 0; got {x}{hint}")
+    return x
+
+
 def nonnegative(name: str, value: object) -> float:
     """Return ``value`` as a float >= 0, or raise naming ``name``."""
     x = real(name, value)
@@ -75,11 +87,24 @@ def integer(name: str, value: object, minimum: int | None = None) -> int:
     return k
 
 
+def float_array(name: str, value: object) -> np.ndarray:
+    """Return ``value`` as a float array (entries may be non-finite), or raise naming ``name``
+    if it is not made of real numbers."""
+    if isinstance(value, str | bytes) or value is None:
+        raise TypeError(f"{name} must be a real number or an array of them; got {value!r}")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise TypeError(f"{name} must be a real number or an array of them; got {value!r}"
+                        ) from exc
+    return arr
+
+
 def finite_array(name: str, value: object, ndim: int | None = None) -> np.ndarray:
     """Return ``value`` as a float array with only finite entries (of ``ndim`` dimensions)."""
     try:
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise TypeError(f"{name} must be an array of real numbers; got {value!r}") from exc
     if ndim is not None and arr.ndim != ndim:
         raise ValueError(f"{name} must have {ndim} dimension(s); got shape {arr.shape}")
@@ -113,3 +138,31 @@ def batch(name: str, value: object) -> int | None:
     """Return ``value`` as a batch size (an int >= 1, or ``None`` for a single unbatched
     element), or raise naming ``name``."""
     return None if value is None else integer(name, value, minimum=1)
+
+
+def bounds(name: str, value: object, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``value`` = (lower, upper) as two finite (n,) arrays (scalars broadcast) with
+    lower <= upper, or raise naming ``name``."""
+    try:
+        lower, upper = value  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a pair (lower, upper) of numbers or arrays of {n}; got "
+                        f"{value!r}") from None
+    out = []
+    for part, v in (("lower", lower), ("upper", upper)):
+        arr = finite_array(f"{name} {part}", v)
+        if arr.shape not in ((), (n,)):
+            raise ValueError(f"{name} {part} must be a number or have shape ({n},); got shape "
+                             f"{arr.shape}")
+        out.append(np.broadcast_to(arr, (n,)).astype(float))
+    if np.any(out[0] > out[1]):
+        raise ValueError(f"{name}: lower {out[0]} must not exceed upper {out[1]}")
+    return out[0], out[1]
+
+
+def has_methods(name: str, value: object, methods: tuple[str, ...], what: str) -> None:
+    """Raise ``TypeError`` naming ``name`` unless ``value`` has every one of ``methods``."""
+    missing = [m for m in methods if not callable(getattr(value, m, None))]
+    if missing:
+        raise TypeError(f"{name} must be {what}; got {value!r} ({type(value).__name__}), which "
+                        f"lacks {', '.join(m + '()' for m in missing)}")

@@ -173,7 +173,7 @@ class AdaptiveFilterLaw:
         shape = () if self.batch is None else (N,)
         arrays = []
         for name, v in (("r", r), ("y", y), ("ym", ym)):
-            v = np.asarray(v, dtype=float)
+            v = _checks.float_array(name, v)
             if v.shape != shape:
                 raise ValueError(f"{name} must have shape {shape} (batch={self.batch}); got "
                                  f"{v.shape}")

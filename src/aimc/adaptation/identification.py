@@ -117,8 +117,8 @@ class ARXEstimator:
         return self.rls.prediction_error
 
     def _pair(self, u, y):
-        u = np.asarray(u, dtype=float)
-        y = np.asarray(y, dtype=float)
+        u = _checks.float_array("u", u)
+        y = _checks.float_array("y", y)
         shape = () if self.batch is None else (self.batch,)
         for name, v in (("u", u), ("y", y)):
             if v.shape != shape:

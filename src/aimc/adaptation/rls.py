@@ -354,11 +354,8 @@ class RecursiveLeastSquares:
             self._upper = np.full(n, _INF)
             use_bounds = 0.0
         else:
-            lower, upper = (np.broadcast_to(_checks.finite_array("bounds", b), (n,)).astype(float)
-                            for b in bounds)
-            if np.any(lower > upper):
-                raise ValueError(f"bounds: lower {lower} must not exceed upper {upper}")
-            self._lower, self._upper, use_bounds = lower, upper, 1.0
+            self._lower, self._upper = _checks.bounds("bounds", bounds, n)
+            use_bounds = 1.0
         dead_zone = _checks.nonnegative("dead_zone", dead_zone)
         self._cfg = np.array([
             0.0 if self.forgetting_rate is None else self.forgetting_rate,
@@ -434,8 +431,8 @@ class RecursiveLeastSquares:
     # -- update --------------------------------------------------------------------------------
     def _inputs(self, phi, y):
         n = self.n_params
-        phi = np.asarray(phi, dtype=float)
-        y = np.asarray(y, dtype=float)
+        phi = _checks.float_array("phi", phi)
+        y = _checks.float_array("y", y)
         if self.batch is None:
             if phi.shape != (n,):
                 raise ValueError(f"phi must have shape ({n},); got {phi.shape}")

@@ -44,8 +44,8 @@ class BatchController:
 
     def _inputs(self, r, y) -> tuple[np.ndarray, np.ndarray]:
         """``r`` and ``y`` as C-contiguous (N,) arrays, checked against the batch."""
-        r = np.asarray(r, dtype=float)
-        y = np.asarray(y, dtype=float)
+        r = _checks.float_array("r", r)
+        y = _checks.float_array("y", y)
         N = self.size
         if self.batch is None:
             if r.shape not in ((), (1,)) or y.shape not in ((), (1,)):
@@ -66,9 +66,23 @@ class BatchController:
         return float(u[0]) if self.batch is None else u.copy()
 
     def step(self, r, y):
-        """One sample, checked: returns u (a float for ``batch=None``, else an (N,) array)."""
+        """One sample, checked: returns u (a float for ``batch=None``, else an (N,) array).
+
+        Raises
+        ------
+        ValueError
+            For r or y of the wrong shape or not finite, or (with finite r and y) an output
+            that is not finite: the signals are too large for the float range.
+        """
         r, y = self._inputs(r, y)
-        return self._output(self.advance(r, y))
+        u = self.advance(r, y)
+        if not np.all(np.isfinite(u)):
+            bad = np.flatnonzero(~np.isfinite(u)).tolist()
+            raise ValueError(
+                f"the controller output became non-finite for batch members {bad[:10]} (r and y "
+                f"up to {max(np.max(np.abs(r)), np.max(np.abs(y))):.3g} in magnitude): the "
+                "signals or gains exceed the float range; scale them, and reset() the controller")
+        return self._output(u)
 
     def advance(self, r: np.ndarray, y: np.ndarray) -> np.ndarray:  # pragma: no cover
         """One sample, unchecked: (N,) float64 arrays in, the (N,) output buffer out."""
@@ -79,7 +93,7 @@ class BatchController:
 
     def _applied_array(self, u) -> np.ndarray:
         """``u`` as an (N,) array, checked."""
-        u = np.asarray(u, dtype=float)
+        u = _checks.float_array("u", u)
         if u.size != self.size:
             raise ValueError(f"u must have {self.size} value(s) (the batch); got shape {u.shape}")
         return u.reshape(self.size)

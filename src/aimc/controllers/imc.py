@@ -91,7 +91,7 @@ def nominal_arx(nominal, dt: float, delay: float = 0.0) -> ARX:
             raise ValueError(f"the nominal ARX model's dt={nominal.dt} differs from dt={dt}")
         return nominal
     if isinstance(nominal, DelayedTF | control.TransferFunction):
-        return as_model(nominal, delay).discretize(dt)
+        return as_model(nominal, delay, "nominal").discretize(dt)
     raise TypeError(
         "nominal must be an FOPTD/SOPTD/DelayedTF, a python-control TransferFunction (with "
         f"delay=) or an ARX model; got {type(nominal).__name__}"

@@ -67,8 +67,9 @@ def mrac_kernel(theta, num, den, uc_hist, ym_hist, uc, y, gain, lower, upper, us
 
 def first_order_model(am: float, bm: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """ZOH discretisation of ``ẏm = −am ym + bm uc`` as polynomials in q⁻¹."""
-    am = _checks.positive("am", am)
-    bm = _checks.real("bm", bm)
+    am = _checks.positive("reference_model am", am)
+    bm = _checks.real("reference_model bm", bm)
+    dt = _checks.positive("dt", dt)
     phi = math.exp(-am * dt)
     return np.array([0.0, bm / am * (1.0 - phi)]), np.array([1.0, -phi])
 
@@ -109,21 +110,35 @@ class MRAC(BatchController):
     def __init__(self, reference_model, dt: float, gamma: float = 1.0, sign: float = 1.0,
                  terms=("uc", "y"), bounds=None, theta0=None, *, batch: int | None = None):
         super().__init__(dt, batch)
-        rm = tuple(reference_model)
-        if len(rm) != 2:
-            raise ValueError("reference_model must be (am, bm) or (num, den)")
+        try:
+            rm = tuple(reference_model)
+        except TypeError:
+            rm = ()
+        if len(rm) != 2 or isinstance(reference_model, str):
+            raise TypeError("reference_model must be a pair (am, bm) of numbers or (num, den) of "
+                            f"coefficient arrays; got {reference_model!r}")
         if np.ndim(rm[0]) == 0 and np.ndim(rm[1]) == 0:
-            self.num, self.den = first_order_model(float(rm[0]), float(rm[1]), self.dt)
+            self.num, self.den = first_order_model(
+                _checks.real("reference_model am", rm[0]),
+                _checks.real("reference_model bm", rm[1]), self.dt)
         else:
             self.num = _checks.finite_array("reference_model num", rm[0], ndim=1)
             self.den = _checks.finite_array("reference_model den", rm[1], ndim=1)
             if self.den.size == 0 or self.den[0] == 0.0:
                 raise ValueError("reference_model den must start with a non-zero coefficient")
         self.gamma = _checks.positive("gamma", gamma)
-        if sign not in (1, -1, 1.0, -1.0):
-            raise ValueError(f"sign must be 1 or -1; got {sign}")
+        if not np.isfinite(self.gamma * self.dt) or self.gamma * self.dt == 0.0:
+            raise ValueError(f"gamma·dt must be a positive finite step; got gamma={self.gamma:g}, "
+                             f"dt={self.dt:g}")
+        if isinstance(sign, bool) or sign not in (1, -1, 1.0, -1.0):
+            raise ValueError(f"sign must be 1 or -1; got {sign!r}")
         self.sign = float(sign)
-        terms = tuple(terms)
+        if isinstance(terms, str):
+            terms = (terms,)
+        try:
+            terms = tuple(terms)
+        except TypeError:
+            raise TypeError(f"terms must be a tuple of 'uc', 'y', '1'; got {terms!r}") from None
         for term in terms:
             _checks.choice("terms", term, TERMS)
         if not terms:
@@ -134,11 +149,7 @@ class MRAC(BatchController):
         if bounds is None:
             self._lower, self._upper = np.full(p, -1e6), np.full(p, 1e6)
         else:
-            self._lower, self._upper = (
-                np.broadcast_to(_checks.finite_array("bounds", v), (p,)).astype(float)
-                for v in bounds)
-            if np.any(self._lower > self._upper):
-                raise ValueError("bounds: lower must not exceed upper")
+            self._lower, self._upper = _checks.bounds("bounds", bounds, p)
         self._theta0 = np.zeros(p) if theta0 is None else _checks.finite_array("theta0", theta0)
         if self._theta0.shape != (p,):
             raise ValueError(f"theta0 must have shape ({p},); got {self._theta0.shape}")

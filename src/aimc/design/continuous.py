@@ -63,6 +63,12 @@ def _evaluate(G: control.TransferFunction, omega: np.ndarray) -> np.ndarray:
     return np.polyval(num, s) / np.polyval(den, s)
 
 
+def _roots(roots) -> str:
+    """Roots for a message, with three significant digits (not rounded to a fixed decimal)."""
+    return "[" + ", ".join(f"{complex(r).real:.3g}" if complex(r).imag == 0.0
+                           else f"{complex(r):.3g}" for r in roots) + "]"
+
+
 def _on_axis(r: complex) -> bool:
     return abs(r.real) <= AXIS_TOLERANCE * max(1.0, abs(r))
 
@@ -91,16 +97,20 @@ def factorize(G, delay: float = 0.0) -> Factorization:
     poles = model.poles()
     bad = [p for p in poles if p.real >= 0.0 or _on_axis(p)]
     if bad:
+        unstable = [p for p in bad if p.real > 0.0 and not _on_axis(p)]
+        what = ("in the right half-plane" if len(unstable) == len(bad) else
+                f"on the imaginary axis (within {AXIS_TOLERANCE:g}·max(1, |p|) of it: an "
+                "integrator, or a time constant so long that it acts as one)")
         raise ValueError(
             "G must be stable (all poles in the open left half-plane) for IMC design; it has "
-            f"poles {np.round(bad, 6).tolist()}. Stabilise an unstable or integrating process "
+            f"the pole(s) {_roots(bad)} {what}. Stabilise an unstable or integrating process "
             "with an inner feedback loop first"
         )
     zeros = model.zeros()
     axis = [z for z in zeros if _on_axis(z)]
     if axis:
         raise ValueError(
-            f"G has zeros on the imaginary axis {np.round(axis, 6).tolist()}: Gm- would not be "
+            f"G has zeros on the imaginary axis {_roots(axis)}: Gm- would not be "
             "invertible (a zero at s = 0 means zero steady-state gain)"
         )
     rhp = np.array([z for z in zeros if z.real > 0.0])
@@ -206,7 +216,8 @@ class IMCDesign:
         """
         omega = _checks.finite_array("omega", omega)
         gm = self.model.frequency_response(omega)
-        gp = gm if plant is None else as_model(plant, plant_delay).frequency_response(omega)
+        gp = (gm if plant is None
+              else as_model(plant, plant_delay, "plant").frequency_response(omega))
         q = self.q_response(omega)
         den = 1.0 + q * (gp - gm)
         return q * gp / den, (1.0 - q * gm) / den
@@ -274,7 +285,7 @@ def design_imc(G, lam: float, delay: float = 0.0, n: int | None = None) -> IMCDe
     ([10.0, 1.0], [6.0, 2.0])
     """
     model = as_model(G, delay)
-    lam = _checks.positive("lam", lam)
+    lam = _checks.filter_lambda(lam, model.delay)
     fac = factorize(model)
     gm = fac.g_minus
     num = np.trim_zeros(np.asarray(gm.num_array[0, 0], dtype=float), "f")

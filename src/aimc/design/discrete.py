@@ -298,15 +298,20 @@ def design_imc_discrete(
     """
     if not isinstance(model, ARX):
         raise TypeError(f"model must be an ARX model; got {type(model).__name__}")
-    lam = _checks.positive("lam", lam)
+    lam = _checks.filter_lambda(lam, model.nk * model.dt if model.nk > 1 else 0.0)
     n = _checks.integer("n", n, minimum=1)
     zero_radius = _checks.in_range("zero_radius", zero_radius, 0.0, 1.0, low_open=True)
     ringing_distance = _checks.in_range("ringing_distance", ringing_distance, 0.0, 2.0)
     poles = model.poles()
     if np.any(np.abs(poles) >= 1.0):
+        bad = poles[np.abs(poles) >= 1.0]
+        listed = ", ".join(f"{p.real:.6g}" if p.imag == 0 else f"{p:.6g}" for p in bad)
         raise ValueError(
-            f"model must be stable (poles strictly inside the unit circle); got poles "
-            f"{np.round(poles, 6).tolist()}"
+            f"model must be stable (poles strictly inside the unit circle); it has the pole(s) "
+            f"{listed} with |z| = {', '.join(f'{abs(p):.17g}' for p in bad)} >= 1"
+            + (" — a pole at z = 1 to double precision: a time constant so long against dt "
+               "that the sampled model integrates" if np.any(np.isclose(bad, 1.0, rtol=0,
+                                                                         atol=1e-12)) else "")
         )
     zeros = model.zeros()
     if np.any(np.isclose(zeros, 1.0, rtol=0.0, atol=1e-12)):

@@ -23,6 +23,9 @@ def frequency_grid(model: DelayedTF, points: int = 4000, decades: float = 3.0) -
 
     The corners are the magnitudes of the poles and zeros and ``1/delay``.
     """
+    model = as_model(model, 0.0, "model")
+    decades = _checks.positive("decades", decades)
+    points = _checks.integer("points", points, minimum=10)
     corners = [abs(r) for r in np.concatenate([model.poles(), model.zeros()]) if abs(r) > 0]
     if model.delay > 0.0:
         corners.append(1.0 / model.delay)
@@ -30,7 +33,10 @@ def frequency_grid(model: DelayedTF, points: int = 4000, decades: float = 3.0) -
         corners = [1.0]
     lo = np.log10(min(corners)) - decades
     hi = np.log10(max(corners)) + decades
-    return np.logspace(lo, hi, _checks.integer("points", points, minimum=10))
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        raise ValueError(f"the model's corner frequencies {corners} are beyond the float range "
+                         "for a frequency grid")
+    return np.logspace(lo, hi, points)
 
 
 def _sign_and_order(model: DelayedTF) -> tuple[float, int]:
@@ -64,6 +70,7 @@ def phase(model: DelayedTF, omega) -> np.ndarray:
     Each pole and zero contributes a continuous angle, and the total is anchored at the
     low-frequency asymptote ``m·π/2`` of ``k s^m`` (k > 0). The delay adds ``-ωθ`` exactly.
     """
+    model = as_model(model, 0.0, "model")
     omega = _checks.finite_array("omega", omega)
     _, m = _sign_and_order(model)
     ph = _rational_angle(model, omega)
@@ -106,7 +113,11 @@ def ultimate_point(G, delay: float = 0.0, omega=None) -> UltimatePoint:
         first-order process without delay).
     """
     model = as_model(G, delay)
-    w = frequency_grid(model, points=20000, decades=4.0) if omega is None else np.asarray(omega)
+    w = (frequency_grid(model, points=20000, decades=4.0) if omega is None
+         else _checks.finite_array("omega", omega, ndim=1))
+    if w.size < 2 or np.any(np.diff(w) <= 0) or w[0] < 0:
+        raise ValueError("omega must be an increasing grid of at least two frequencies >= 0 "
+                         f"(rad/s); got {w}")
     excess = phase(model, w) + np.pi
     below = np.nonzero(excess <= 0.0)[0]
     if below.size == 0:
@@ -179,7 +190,14 @@ def loop_margins(controller, G, delay: float = 0.0, omega=None) -> LoopMargins:
         Frequency grid in rad/s (default: :func:`frequency_grid` with 20000 points).
     """
     model = as_model(G, delay)
-    w = frequency_grid(model, points=20000, decades=3.0) if omega is None else np.asarray(omega)
+    w = (frequency_grid(model, points=20000, decades=3.0) if omega is None
+         else _checks.finite_array("omega", omega, ndim=1))
+    if w.size < 2 or np.any(np.diff(w) <= 0) or w[0] < 0:
+        raise ValueError("omega must be an increasing grid of at least two frequencies >= 0 "
+                         f"(rad/s); got {w}")
+    if not (isinstance(controller, control.TransferFunction) or callable(controller)):
+        raise TypeError("controller must be a control.TransferFunction or a callable returning "
+                        f"C(jω) for an array of ω; got {controller!r}")
     if isinstance(controller, control.TransferFunction):
         num = np.asarray(controller.num_array[0, 0], dtype=float)
         den = np.asarray(controller.den_array[0, 0], dtype=float)

@@ -22,6 +22,7 @@ Rules
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import control
@@ -59,8 +60,12 @@ class PIDGains:
 
     def __post_init__(self):
         _checks.real("kp", self.kp)
-        if not (self.ti > 0.0):
-            raise ValueError(f"ti must be > 0 (math.inf for no integral action); got {self.ti}")
+        ti = self.ti
+        if isinstance(ti, bool) or not isinstance(ti, numbers.Real | np.floating | np.integer):
+            raise TypeError(f"ti must be a real number (math.inf for no integral action); got "
+                            f"{ti!r} ({type(ti).__name__})")
+        if not (ti > 0.0):
+            raise ValueError(f"ti must be > 0 (math.inf for no integral action); got {ti}")
         _checks.nonnegative("td", self.td)
         _checks.nonnegative("tau_f", self.tau_f)
         _checks.nonnegative("lag", self.lag)
@@ -161,7 +166,7 @@ def imc_pid(K: float, T: float, theta: float, lam: float, variant: str = "paper"
     (3.6667, 11.0, 0.9091)
     """
     K, T, theta = _foptd(K, T, theta)
-    lam = _checks.positive("lam", lam)
+    lam = _checks.filter_lambda(lam, theta)
     _checks.choice("variant", variant, ("paper", "allpass"))
     ti = T + theta / 2.0
     td = T * theta / (2.0 * T + theta)
@@ -181,7 +186,7 @@ def imc_pi(K: float, T: float, theta: float, lam: float) -> PIDGains:
     (Rivera, Morari & Skogestad 1986, Table 1.)
     """
     K, T, theta = _foptd(K, T, theta)
-    lam = _checks.positive("lam", lam)
+    lam = _checks.filter_lambda(lam, theta)
     return PIDGains(kp=T / (K * (lam + theta)), ti=T)
 
 
@@ -193,7 +198,9 @@ def simc_pi(K: float, T: float, theta: float, tau_c: float | None = None) -> PID
     K, T, theta = _foptd(K, T, theta)
     tau_c = theta if tau_c is None else _checks.nonnegative("tau_c", tau_c)
     if tau_c + theta <= 0.0:
-        raise ValueError("tau_c + theta must be > 0; give tau_c > 0 for a process without delay")
+        raise ValueError("tau_c + theta must be > 0; got tau_c = theta = 0: the process has no "
+                         "dead time, so the default 'tight' tau_c = theta is 0 too; give "
+                         "tau_c > 0")
     return PIDGains(kp=T / (K * (tau_c + theta)), ti=min(T, 4.0 * (tau_c + theta)))
 
 
@@ -215,7 +222,9 @@ def simc_pid(
     theta = _checks.nonnegative("theta", theta)
     tau_c = theta if tau_c is None else _checks.nonnegative("tau_c", tau_c)
     if tau_c + theta <= 0.0:
-        raise ValueError("tau_c + theta must be > 0; give tau_c > 0 for a process without delay")
+        raise ValueError("tau_c + theta must be > 0; got tau_c = theta = 0: the process has no "
+                         "dead time, so the default 'tight' tau_c = theta is 0 too; give "
+                         "tau_c > 0")
     kc = T1 / (K * (tau_c + theta))
     tau_i = min(T1, 4.0 * (tau_c + theta))
     tau_d = T2
@@ -227,7 +236,8 @@ def simc_pid(
 def _amigo_args(K, T, theta):
     K, T, theta = _foptd(K, T, theta)
     if theta <= 0.0:
-        raise ValueError("theta must be > 0 for the AMIGO rules (they scale with the delay L)")
+        raise ValueError(f"theta must be > 0 for the AMIGO rules (they scale with the dead time "
+                         f"L = theta); got theta = {theta}")
     return K, T, theta
 
 

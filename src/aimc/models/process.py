@@ -13,6 +13,7 @@ designs a controller from them uses the values at ``t = 0``.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 
 import control
@@ -24,6 +25,10 @@ from .arx import ARX
 
 #: Delays within this many samples of an integer count are treated as an integer number of samples.
 SAMPLE_TOLERANCE = 1e-9
+
+#: The longest dead time, in samples, that a discretisation or a simulated plant accepts (every
+#: delayed sample is stored).
+MAX_DELAY_SAMPLES = 10**6
 
 Param = float | Callable[[float], float]
 
@@ -161,6 +166,7 @@ class DelayedTF:
         """
         dt = _checks.positive("dt", dt)
         _checks.choice("fractional", fractional, ("exact", "round", "error"))
+        check_delay_samples(self._delay, dt)
         ell, frac = split_delay(self._delay, dt)
         if frac > 0.0 and fractional == "round":
             ell, frac = round(self._delay / dt), 0.0
@@ -169,13 +175,34 @@ class DelayedTF:
                 f"delay {self._delay} s is {self._delay / dt:.6g} samples of dt={dt} s, not a "
                 "whole number; pass fractional='exact' or 'round'"
             )
-        a_q, h = _sampled_impulse(self.num, self.den, dt, frac)
-        # B(q⁻¹) = A(q⁻¹)·H(q⁻¹), truncated: exact because H is rational with denominator A.
-        b_q = np.convolve(a_q, h)[: h.size]
+        with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+            a_q, h = _sampled_impulse(self.num, self.den, dt, frac)
+            # B(q⁻¹) = A(q⁻¹)·H(q⁻¹), truncated: exact because H is rational with denominator A.
+            b_q = np.convolve(a_q, h)[: h.size]
+        if not (np.all(np.isfinite(a_q)) and np.all(np.isfinite(b_q))):
+            poles = ", ".join(f"{p:.3g}" for p in self.poles())
+            raise ValueError(
+                f"the zero-order-hold discretisation at dt={dt:g} s is not finite for this model "
+                f"(poles {poles or 'none'}; gain {self.dcgain():.3g}): dt or the model's "
+                "coefficients are beyond the float range relative to each other; rescale time or "
+                "choose dt nearer the model's time constants")
+        if not np.any(b_q):
+            raise ValueError(
+                f"the zero-order-hold discretisation at dt={dt:g} s has no input-output path left "
+                f"(poles {', '.join(f'{p:.3g}' for p in self.poles())}): every sampled "
+                "coefficient underflowed; choose dt nearer the model's time constants")
         return ARX.from_polynomials(b_q, a_q, dt=dt, extra_delay=ell)
 
     def __repr__(self) -> str:
         return f"DelayedTF(num={self.num.tolist()}, den={self.den.tolist()}, delay={self.delay:g})"
+
+
+def check_delay_samples(delay: float, dt: float) -> None:
+    """Refuse a dead time of more than :data:`MAX_DELAY_SAMPLES` samples, naming both."""
+    if delay / dt > MAX_DELAY_SAMPLES:
+        raise ValueError(
+            f"the dead time {delay:g} s is {delay / dt:.3g} samples of dt={dt:g} s, more than "
+            f"the {MAX_DELAY_SAMPLES:.0e} that are stored; choose a larger dt (or rescale time)")
 
 
 def split_delay(delay: float, dt: float) -> tuple[int, float]:
@@ -228,7 +255,9 @@ def _sampled_impulse(num, den, dt, frac):
         d = num[-1] / den[-1]
         h[1 if frac > 0.0 else 0] = d
         return a_q, h
-    A, B, C, D = signal.tf2ss(num, den)
+    with warnings.catch_warnings():  # tiny leading coefficients: the result is checked instead
+        warnings.simplefilter("ignore", signal.BadCoefficients)
+        A, B, C, D = signal.tf2ss(num, den)
     D = float(D.squeeze())
     C = C[0]
     phi, gamma0, gamma1 = zoh_matrices(A, B[:, 0], dt, frac)
@@ -343,8 +372,12 @@ class SOPTD(DelayedTF):
         )
 
 
-def as_model(G, delay: float | None = 0.0) -> DelayedTF:
-    """Accept a process model, or a ``TransferFunction`` plus a delay, as a :class:`DelayedTF`."""
+def as_model(G, delay: float | None = 0.0, name: str = "G") -> DelayedTF:
+    """Accept a process model, or a ``TransferFunction`` plus a delay, as a :class:`DelayedTF`
+    (``name`` is the argument's name in error messages)."""
+    if not isinstance(G, DelayedTF | control.TransferFunction):
+        raise TypeError(f"{name} must be a process model (FOPTD, SOPTD, DelayedTF) or a "
+                        f"continuous control.TransferFunction; got {G!r} ({type(G).__name__})")
     if isinstance(G, DelayedTF):
         if delay not in (None, 0, 0.0):
             raise ValueError(

@@ -28,6 +28,9 @@ def half_rule(model: DelayedTF) -> FOPTD:
         If a pole is complex, unstable or at the origin, or a zero is complex or in the left
         half-plane (the simple half rule does not cover them).
     """
+    if not isinstance(model, DelayedTF):
+        raise TypeError(f"model must be a DelayedTF (FOPTD, SOPTD …); got {model!r} "
+                        f"({type(model).__name__})")
     poles = model.poles()
     zeros = model.zeros()
     for what, roots in (("pole", poles), ("zero", zeros)):

@@ -42,8 +42,14 @@ class Disturbance:
     output: object = None
 
 
+#: The longest run :func:`simulate` accepts, in samples (its arrays are (samples, batch)).
+MAX_SAMPLES = 10**8
+
+
 def step_at(t0: float, size: float = 1.0) -> Callable[[np.ndarray], np.ndarray]:
     """A step of ``size`` at ``t0``, vectorised over t (for references and disturbances)."""
+    t0 = _checks.real("t0", t0)
+    size = _checks.real("size", size)
     return lambda t: np.where(np.asarray(t) >= t0, size, 0.0)
 
 
@@ -195,6 +201,17 @@ def simulate(
     """
     t_final = _checks.positive("t_final", t_final)
     dt = _checks.positive("dt", dt)
+    _checks.has_methods("controller", controller, ("reset", "step"),
+                        "a controller with reset() and step(r, y) (PID, IMC, AIMC, MRAC or your "
+                        "own)")
+    if plant is None:
+        raise TypeError("plant must be an FOPTD, SOPTD, DelayedTF, ARX, python-control system or "
+                        "an object with reset/output/step; got None")
+    samples = t_final / dt
+    if not samples <= MAX_SAMPLES:
+        raise ValueError(f"t_final / dt = {samples:.3g} samples (t_final={t_final:g} s, "
+                         f"dt={dt:g} s) exceeds the limit of {MAX_SAMPLES:.0e}; use a shorter "
+                         "run or a longer dt")
     c_dt = getattr(controller, "dt", None)
     if c_dt is not None and not math.isclose(c_dt, dt, rel_tol=1e-9):
         raise ValueError(f"the controller's dt={c_dt} differs from the simulation's dt={dt}")
@@ -224,6 +241,9 @@ def simulate(
 def _run_batch(batch, seed, controller) -> tuple[int | None, list]:
     """The run's batch (``None`` for a single run) and the noise seed of every member."""
     seeds = None
+    if isinstance(seed, bool) or not (seed is None or isinstance(seed, int | np.integer)
+                                      or _int_sequence(seed)):
+        raise TypeError(f"seed must be an int, a sequence of ints or None; got {seed!r}")
     if seed is not None and not isinstance(seed, int | np.integer):
         seeds = [int(s) for s in seed]
         if batch is not None and batch != len(seeds):
@@ -240,7 +260,17 @@ def _run_batch(batch, seed, controller) -> tuple[int | None, list]:
     return batch, seeds
 
 
+def _int_sequence(value) -> bool:
+    try:
+        return all(isinstance(s, int | np.integer) and not isinstance(s, bool) for s in value)
+    except TypeError:
+        return False
+
+
 def _disturbance(disturbance) -> Disturbance:
+    if disturbance is not None and not isinstance(disturbance, dict | Disturbance):
+        raise TypeError("disturbance must be a Disturbance, a dict with keys 'input'/'output' or "
+                        f"None; got {disturbance!r}")
     if isinstance(disturbance, dict):
         unknown = set(disturbance) - {"input", "output"}
         if unknown:

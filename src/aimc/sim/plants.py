@@ -34,7 +34,14 @@ from scipy import signal
 from .. import _checks
 from .._jit import kernel
 from ..models.arx import ARX
-from ..models.process import FOPTD, SOPTD, DelayedTF, split_delay, zoh_matrices
+from ..models.process import (
+    FOPTD,
+    SOPTD,
+    DelayedTF,
+    check_delay_samples,
+    split_delay,
+    zoh_matrices,
+)
 
 
 @kernel
@@ -137,7 +144,7 @@ class Plant:
 
     def step(self, u, t: float) -> None:
         """Advance from t to t + dt with ``u`` (a number, or (N,) for a batch) held."""
-        u = np.asarray(u, dtype=float)
+        u = _checks.float_array("u", u)
         shape = () if self.batch is None else (self.size,)
         if u.shape != shape:
             raise ValueError(f"u must have shape {shape} (batch={self.batch}); got {u.shape}")
@@ -169,6 +176,7 @@ class LTIPlant(Plant):
         self.time_varying = time_varying
         A, _, _, D, delay = realisation(0.0)
         self.n_states = A.shape[0]
+        check_delay_samples(_checks.nonnegative("delay", delay), self.dt)
         ell, frac = split_delay(delay, self.dt)
         if D != 0.0 and ell == 0 and frac == 0.0:
             raise ValueError(
@@ -183,7 +191,8 @@ class LTIPlant(Plant):
         A, B, C, D, delay = self._realise(t)
         key = (A.tobytes(), B.tobytes(), C.tobytes(), D, delay)
         if key != self._key:
-            ell, frac = split_delay(_checks.nonnegative("delay", delay), self.dt)
+            check_delay_samples(_checks.nonnegative("delay", delay), self.dt)
+            ell, frac = split_delay(delay, self.dt)
             if ell + 2 >= self._ring.shape[1]:  # a growing delay needs a longer buffer
                 self._grow(ell + 3)
             if A.shape[0]:
@@ -314,6 +323,9 @@ class StateSpacePlant(Plant):
 
     def __init__(self, sys, dt: float, *, batch: int | None = None):
         super().__init__(dt, batch)
+        if not isinstance(sys, control.TransferFunction | control.StateSpace):
+            raise TypeError(f"sys must be a discrete control.StateSpace or TransferFunction; got "
+                            f"{sys!r} ({type(sys).__name__})")
         ss = control.ss(sys)
         if not ss.isdtime(strict=True) or not math.isclose(float(ss.dt), self.dt, rel_tol=1e-9):
             raise ValueError(f"sys must be discrete with sample time dt={self.dt}; got {ss.dt}")
@@ -367,6 +379,10 @@ class NonlinearPlant(Plant):
     def __init__(self, f: Callable, x0, dt: float, output: Callable | None = None,
                  substeps: int = 1, *, batch: int | None = None):
         super().__init__(dt, batch)
+        if not callable(f):
+            raise TypeError(f"f must be a callable f(x, u, t); got {f!r}")
+        if output is not None and not callable(output):
+            raise TypeError(f"output must be a callable h(x) or None; got {output!r}")
         self.f = f
         self.x0 = _checks.finite_array("x0", x0)
         if self.x0.ndim not in (1, 2):
