@@ -115,7 +115,7 @@ def finite_array(name: str, value: object, ndim: int | None = None) -> np.ndarra
 
 def choice(name: str, value: object, allowed: tuple[str, ...]) -> str:
     """Return ``value`` if it is one of ``allowed``, or raise naming ``name``."""
-    if value not in allowed:
+    if not isinstance(value, str) or value not in allowed:
         raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {value!r}")
     return str(value)
 

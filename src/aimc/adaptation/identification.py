@@ -22,7 +22,8 @@ import numpy as np
 
 from .. import _checks
 from ..models.arx import ARX
-from .rls import RecursiveLeastSquares, as_covariance
+from ..models.process import MAX_DELAY_SAMPLES
+from .rls import MAX_PARAMS, RecursiveLeastSquares, as_covariance
 
 
 class _Regressor:
@@ -53,6 +54,10 @@ def _structure(na, nb, nk, dt):
     na = _checks.integer("na", na, minimum=0)
     nb = _checks.integer("nb", nb, minimum=1)
     nk = _checks.integer("nk", nk, minimum=1)
+    if na + nb > MAX_PARAMS:
+        raise ValueError(f"na + nb must be <= {MAX_PARAMS}; got na={na}, nb={nb}")
+    if nk > MAX_DELAY_SAMPLES:
+        raise ValueError(f"nk must be <= {MAX_DELAY_SAMPLES} samples; got {nk}")
     return na, nb, nk, _checks.positive("dt", dt)
 
 
@@ -142,7 +147,11 @@ class ARXEstimator:
         """
         u, y = self._pair(u, y)
         u_past, phi = self._reg.regressor(u)
-        theta = self.rls.update(phi if self.batch else phi[0], y if self.batch else y[0])
+        try:
+            theta = self.rls.update(phi if self.batch else phi[0], y if self.batch else y[0])
+        except ValueError as exc:  # say which of the caller's arguments fed the regressor
+            raise ValueError(f"with u = u(k−1) and y = y(k) up to "
+                             f"{max(np.max(np.abs(u)), np.max(np.abs(y))):.3g}: {exc}") from None
         self._reg.record(u_past, y)
         return theta
 
@@ -257,9 +266,11 @@ class InstrumentalVariableARX:
             valid = math.isfinite(x)
         if not valid:
             raise ValueError(
-                f"update refused (u={u:.3g}, y={y:.3g}): it would make the estimate, the gain F "
-                "or the auxiliary model's output non-finite; scale inputs and outputs to order "
-                "one (see docs/adaptation.md); the estimator state is kept as before the update")
+                f"update refused (u={u:.3g}, y={y:.3g}, trace(F0) = {np.trace(self._F0):.3g} "
+                f"from f0, forgetting {self.forgetting:.3g}): it would make the estimate, the "
+                "gain F or the auxiliary model's output non-finite; scale inputs and outputs to "
+                "order one (see docs/adaptation.md); the estimator state is kept as before the "
+                "update")
         self._theta, self._F, self._aux = theta, F, aux.copy()
         if self.na:
             self._x_past[1:] = self._x_past[:-1]

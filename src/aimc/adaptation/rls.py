@@ -69,6 +69,9 @@ def _flag_nonfinite(phi, y, bad):
     return n_bad
 
 
+#: The most parameters an estimator takes (its state is O(n²) per member).
+MAX_PARAMS = 1000
+
 #: What the last update did to each batch member (:attr:`RecursiveLeastSquares.status_view`).
 KEPT, ERROR_ONLY, UPDATED, REFUSED = 0, 1, 2, 3
 
@@ -318,6 +321,9 @@ class RecursiveLeastSquares:
         on_nonfinite: str = "raise",
     ):
         n = self.n_params = _checks.integer("n_params", n_params, minimum=1)
+        if n > MAX_PARAMS:
+            raise ValueError(f"n_params must be <= {MAX_PARAMS} (F alone takes n² numbers per "
+                             f"member); got {n}")
         self.batch = None if batch is None else _checks.integer("batch", batch, minimum=1)
         N = 1 if self.batch is None else self.batch
         self.forgetting = _checks.in_range("forgetting", forgetting, 0.0, 1.0, low_open=True)
@@ -455,7 +461,7 @@ class RecursiveLeastSquares:
         """
         n_bad = _flag_nonfinite(phi, y, self._bad)
         if n_bad and self.on_nonfinite == "raise":
-            raise ValueError(self._message("non-finite regressor or measurement", self._bad,
+            raise ValueError(self._message("non-finite regressor phi or measurement y", self._bad,
                                            "the estimator state is unchanged"))
         n_refused = self._kernel(self._U, self._D, self._theta, self._lam, phi, y, self._bad,
                                  self._cfg, self._lower, self._upper, self._U_reset,
@@ -468,9 +474,10 @@ class RecursiveLeastSquares:
                 raise ValueError(self._message(
                     "update refused", refused,
                     "it would make the estimate or the covariance F non-finite, or F not "
-                    f"positive definite (data up to {big:.3g} in magnitude; scale regressors and "
-                    "outputs to order one and f0 to about 1/|phi|^2, see docs/adaptation.md); "
-                    "the estimator state is kept as before the update"))
+                    f"positive definite (phi and y up to {big:.3g} in magnitude, trace(F0) = "
+                    f"{np.trace(self._F0):.3g} from f0, forgetting {self.forgetting:.3g}; scale "
+                    "regressors and outputs to order one and f0 to about 1/|phi|^2, see "
+                    "docs/adaptation.md); the estimator state is kept as before the update"))
             self.skipped[refused] += 1
         if n_bad:
             self.skipped[self._bad] += 1

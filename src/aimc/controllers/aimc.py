@@ -53,7 +53,7 @@ from numba import prange
 from .. import _checks
 from .._jit import kernel
 from ..adaptation.filter_law import AdaptiveFilterLaw
-from ..adaptation.rls import KEPT, REFUSED, RecursiveLeastSquares
+from ..adaptation.rls import KEPT, MAX_PARAMS, REFUSED, RecursiveLeastSquares
 from ..design.discrete import _quadratic_roots, design_kernel
 from ..models.arx import ARX
 from .imc import IMC
@@ -485,4 +485,7 @@ def _checked_structure(s: ModelStructure, nominal: ARX) -> ModelStructure:
     nk = nominal.nk if s.nk is None else _checks.integer("structure.nk", s.nk, minimum=1)
     nb = (nominal.nk + nominal.nb - nk if s.nb is None
           else _checks.integer("structure.nb", s.nb, minimum=1))
+    if na + nb > MAX_PARAMS:
+        raise ValueError(f"structure.na + structure.nb must be <= {MAX_PARAMS}; got na={na}, "
+                         f"nb={nb}")
     return ModelStructure(na, nb, nk)

@@ -21,6 +21,7 @@ plant without delay, and with dead time that term destabilises the loop.
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 from numba import prange
@@ -130,7 +131,8 @@ class MRAC(BatchController):
         if not np.isfinite(self.gamma * self.dt) or self.gamma * self.dt == 0.0:
             raise ValueError(f"gamma·dt must be a positive finite step; got gamma={self.gamma:g}, "
                              f"dt={self.dt:g}")
-        if isinstance(sign, bool) or sign not in (1, -1, 1.0, -1.0):
+        if (isinstance(sign, bool) or not isinstance(sign, numbers.Real | np.integer | np.floating)
+                or sign not in (1, -1)):
             raise ValueError(f"sign must be 1 or -1; got {sign!r}")
         self.sign = float(sign)
         if isinstance(terms, str):

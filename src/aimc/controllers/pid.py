@@ -109,17 +109,26 @@ class PID(BatchController):
         self.reset()
 
     def _set(self, g: PIDGains) -> None:
+        dt = np.float64(self.dt)
+        with np.errstate(all="ignore"):
+            ki_dt = g.kp * dt / g.ti if math.isfinite(g.ti) else 0.0
+            tt = self._tt or (math.sqrt(g.ti * g.td) if g.td > 0 and math.isfinite(g.ti)
+                              else g.ti)
+            bt = dt / tt if math.isfinite(tt) else 0.0
+            lag_a, lag_b = ((g.lag / (g.lag + dt), dt / (g.lag + dt)) if g.lag > 0
+                            else (0.0, 1.0))
+            prm = np.array([
+                g.kp, ki_dt, g.tau_f / (g.tau_f + dt), g.kp * g.td / (g.tau_f + dt), self.b,
+                self.c, lag_a, lag_b, self.limits[0], self.limits[1], bt,
+                1.0 if self.anti_windup == "clamping" else 0.0,
+            ])
+        coefficients = np.delete(prm, [8, 9])  # (the limits may be infinite)
+        if not np.all(np.isfinite(coefficients)):
+            raise ValueError(f"the discrete PID coefficients for gains {g} at dt={self.dt:g} s "
+                             "are beyond the float range (kp·dt/ti, kp·td/(tau_f + dt) …); "
+                             "rescale time or the gains")
         self.gains = g
-        dt = self.dt
-        ki_dt = g.kp * dt / g.ti if math.isfinite(g.ti) else 0.0
-        tt = self._tt or (math.sqrt(g.ti * g.td) if g.td > 0 and math.isfinite(g.ti) else g.ti)
-        bt = dt / tt if math.isfinite(tt) else 0.0
-        lag_a, lag_b = (g.lag / (g.lag + dt), dt / (g.lag + dt)) if g.lag > 0 else (0.0, 1.0)
-        self._prm = np.array([
-            g.kp, ki_dt, g.tau_f / (g.tau_f + dt), g.kp * g.td / (g.tau_f + dt), self.b,
-            self.c, lag_a, lag_b, self.limits[0], self.limits[1], bt,
-            1.0 if self.anti_windup == "clamping" else 0.0,
-        ])
+        self._prm = prm
 
     def _allocate(self, N: int) -> None:
         self._S = np.zeros((N, 8))

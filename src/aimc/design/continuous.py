@@ -139,7 +139,12 @@ def filter_tf(lam: float, n: int) -> control.TransferFunction:
 def _lam_poly(lam: float, n: int) -> np.ndarray:
     """Coefficients of (λs + 1)^n, highest power first."""
     k = np.arange(n, -1, -1)
-    return special.comb(n, k) * lam**k
+    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+        c = special.comb(n, k) * np.float64(lam) ** k
+    if not np.all(np.isfinite(c)) or c[0] == 0.0:
+        raise ValueError(f"the filter (λs + 1)^n with lam={lam:g} and n={n} has coefficients "
+                         "beyond the float range; use a smaller filter order n or rescale time")
+    return c
 
 
 @dataclass(frozen=True, eq=False)
@@ -300,7 +305,13 @@ def design_imc(G, lam: float, delay: float = 0.0, n: int | None = None) -> IMCDe
                 f"n must be >= {rel}, the relative degree of Gm-, so that Q = Gm-^-1 f is proper; "
                 f"got n={n}"
             )
-    q = control.tf(den, np.polymul(num, _lam_poly(lam, n)))
+    with np.errstate(over="ignore", invalid="ignore"):
+        q_den = np.polymul(num, _lam_poly(lam, n))
+    if not np.all(np.isfinite(q_den)):
+        raise ValueError(f"Q = Gm-^-1 f with lam={lam:g}, n={n} has coefficients beyond the float "
+                         f"range for this model G (gain {model.dcgain():.3g}); rescale time or "
+                         "the gain")
+    q = control.tf(den, q_den)
     return IMCDesign(model=model, lam=lam, filter_order=n, factorization=fac, q=q)
 
 
@@ -406,7 +417,10 @@ def robust_lambda(
     for _ in range(TAIL_EXTENSIONS + 1):
         lam = _bisect_lambda(design, uncertainty, w, n, rtol)
         top = float(np.max(w))
-        tail = np.logspace(np.log10(max(top, 1e-300)), np.log10(max(top, 1e-300)) + TAIL_DECADES,
+        if top >= 1e290:  # the grid reaches the end of the float range
+            return lam
+        start = np.log10(max(top, 1e-300))
+        tail = np.logspace(start, min(start + TAIL_DECADES, 300.0),
                            int(50 * TAIL_DECADES) + 1)[1:]
         lm = _uncertainty_response(uncertainty, tail, check=False)
         ratio = _ratio(design, lm, tail, lam, n)
@@ -453,7 +467,8 @@ def _bisect_lambda(design: IMCDesign, uncertainty, w: np.ndarray, n: int, rtol: 
     g_plus = np.abs(design.factorization.g_plus_response(w))
 
     def worst(lam):
-        return float(np.max(g_plus * lm * np.abs(1.0 + 1j * w * lam) ** (-n)))
+        with np.errstate(over="ignore", under="ignore"):
+            return float(np.max(g_plus * lm * np.abs(1.0 + 1j * w * lam) ** (-n)))
 
     if worst(0.0) < 1.0:
         return 0.0

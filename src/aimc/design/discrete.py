@@ -326,6 +326,10 @@ def design_imc_discrete(
     design_kernel(model.a.reshape(1, -1), model.b.reshape(1, -1), model.nk, np.array([alpha]), n,
                   zero_radius, ringing_distance, q_num, q_den, g_plus, zr, zi, inverted,
                   np.empty((1, 2, max(L, nb + 1))))
+    if not (np.all(np.isfinite(q_num)) and np.all(np.isfinite(q_den))) or q_num[0, 0] == 0.0:
+        raise ValueError(
+            f"the filter ((1 − α)/(1 − α q⁻¹))^n with lam={lam:g} (α = {alpha:.6g}) and n={n} "
+            "has coefficients beyond the float range; use a smaller filter order n")
     keep = np.isfinite(zr[0])
     z = (zr[0] + 1j * zi[0])[keep]
     inv = inverted[0][keep]

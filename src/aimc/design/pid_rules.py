@@ -137,6 +137,21 @@ def _foptd(K, T, theta):
     return K, _checks.positive("T", T), _checks.nonnegative("theta", theta)
 
 
+def _gains(rule: str, args: dict, **gains) -> PIDGains:
+    """PIDGains from a rule's results, or a ValueError naming the rule's arguments when a gain
+    is beyond the float range (or kp or ti underflows to zero)."""
+    with np.errstate(all="ignore"):
+        values = {k: float(v) for k, v in gains.items()}
+    bad = {k: v for k, v in values.items()
+           if not math.isfinite(v) or (k in ("kp", "ti") and v == 0.0)}
+    if bad:
+        given = ", ".join(f"{k}={v:g}" for k, v in args.items())
+        got = ", ".join(f"{k} = {v:g}" for k, v in bad.items())
+        raise ValueError(f"{rule} with {given} gives {got}: the arguments are too far apart for "
+                         "the float range; rescale the model (units of time, gain)")
+    return PIDGains(**values)
+
+
 def imc_pid(K: float, T: float, theta: float, lam: float, variant: str = "paper") -> PIDGains:
     """IMC-PID for ``K e^{-θs}/(Ts + 1)`` with a first-order Padé delay (paper eqs. 13–16).
 
@@ -168,16 +183,16 @@ def imc_pid(K: float, T: float, theta: float, lam: float, variant: str = "paper"
     K, T, theta = _foptd(K, T, theta)
     lam = _checks.filter_lambda(lam, theta)
     _checks.choice("variant", variant, ("paper", "allpass"))
-    ti = T + theta / 2.0
-    td = T * theta / (2.0 * T + theta)
-    if variant == "paper":
-        return PIDGains(kp=(2.0 * T + theta) / (K * (2.0 * lam + theta)), ti=ti, td=td)
-    return PIDGains(
-        kp=(2.0 * T + theta) / (2.0 * K * (lam + theta)),
-        ti=ti,
-        td=td,
-        lag=lam * theta / (2.0 * (lam + theta)),
-    )
+    args = {"K": K, "T": T, "theta": theta, "lam": lam}
+    with np.errstate(all="ignore"):
+        T, theta, K, lam = (np.float64(v) for v in (T, theta, K, lam))
+        ti = T + theta / 2.0
+        td = T * theta / (2.0 * T + theta)
+        if variant == "paper":
+            return _gains("imc_pid", args, kp=(2.0 * T + theta) / (K * (2.0 * lam + theta)),
+                          ti=ti, td=td)
+        return _gains("imc_pid", args, kp=(2.0 * T + theta) / (2.0 * K * (lam + theta)), ti=ti,
+                      td=td, lag=lam * theta / (2.0 * (lam + theta)))
 
 
 def imc_pi(K: float, T: float, theta: float, lam: float) -> PIDGains:
@@ -187,7 +202,9 @@ def imc_pi(K: float, T: float, theta: float, lam: float) -> PIDGains:
     """
     K, T, theta = _foptd(K, T, theta)
     lam = _checks.filter_lambda(lam, theta)
-    return PIDGains(kp=T / (K * (lam + theta)), ti=T)
+    with np.errstate(all="ignore"):
+        kp = np.float64(T) / (np.float64(K) * (np.float64(lam) + theta))
+    return _gains("imc_pi", {"K": K, "T": T, "theta": theta, "lam": lam}, kp=kp, ti=T)
 
 
 def simc_pi(K: float, T: float, theta: float, tau_c: float | None = None) -> PIDGains:
@@ -201,7 +218,10 @@ def simc_pi(K: float, T: float, theta: float, tau_c: float | None = None) -> PID
         raise ValueError("tau_c + theta must be > 0; got tau_c = theta = 0: the process has no "
                          "dead time, so the default 'tight' tau_c = theta is 0 too; give "
                          "tau_c > 0")
-    return PIDGains(kp=T / (K * (tau_c + theta)), ti=min(T, 4.0 * (tau_c + theta)))
+    with np.errstate(all="ignore"):
+        kp = np.float64(T) / (np.float64(K) * (np.float64(tau_c) + theta))
+        ti = min(np.float64(T), 4.0 * (np.float64(tau_c) + theta))
+    return _gains("simc_pi", {"K": K, "T": T, "theta": theta, "tau_c": tau_c}, kp=kp, ti=ti)
 
 
 def simc_pid(
@@ -225,12 +245,14 @@ def simc_pid(
         raise ValueError("tau_c + theta must be > 0; got tau_c = theta = 0: the process has no "
                          "dead time, so the default 'tight' tau_c = theta is 0 too; give "
                          "tau_c > 0")
-    kc = T1 / (K * (tau_c + theta))
-    tau_i = min(T1, 4.0 * (tau_c + theta))
-    tau_d = T2
-    return PIDGains(
-        kp=kc * (1.0 + tau_d / tau_i), ti=tau_i + tau_d, td=tau_i * tau_d / (tau_i + tau_d)
-    )
+    with np.errstate(all="ignore"):
+        T1, T2, K, tau_c = (np.float64(v) for v in (T1, T2, K, tau_c))
+        kc = T1 / (K * (tau_c + theta))
+        tau_i = min(T1, 4.0 * (tau_c + theta))
+        tau_d = T2
+        return _gains("simc_pid", {"K": K, "T1": T1, "T2": T2, "theta": theta, "tau_c": tau_c},
+                      kp=kc * (1.0 + tau_d / tau_i), ti=tau_i + tau_d,
+                      td=tau_i * tau_d / (tau_i + tau_d))
 
 
 def _amigo_args(K, T, theta):
@@ -247,9 +269,11 @@ def amigo_pi(K: float, T: float, theta: float) -> PIDGains:
         kp = 0.15/K + (0.35 − LT/(L + T)²) T/(K L),  ti = 0.35 L + 13 L T²/(T² + 12 L T + 7 L²)
     """
     K, T, L = _amigo_args(K, T, theta)
-    kp = 0.15 / K + (0.35 - L * T / (L + T) ** 2) * T / (K * L)
-    ti = 0.35 * L + 13.0 * L * T**2 / (T**2 + 12.0 * L * T + 7.0 * L**2)
-    return PIDGains(kp=kp, ti=ti)
+    with np.errstate(all="ignore"):
+        K, T, L = (np.float64(v) for v in (K, T, L))
+        kp = 0.15 / K + (0.35 - L * T / (L + T) ** 2) * T / (K * L)
+        ti = 0.35 * L + 13.0 * L * T**2 / (T**2 + 12.0 * L * T + 7.0 * L**2)
+    return _gains("amigo_pi", {"K": K, "T": T, "theta": L}, kp=kp, ti=ti)
 
 
 def amigo_pid(K: float, T: float, theta: float) -> PIDGains:
@@ -261,11 +285,11 @@ def amigo_pid(K: float, T: float, theta: float) -> PIDGains:
     for any L > 0.
     """
     K, T, L = _amigo_args(K, T, theta)
-    return PIDGains(
-        kp=(0.2 + 0.45 * T / L) / K,
-        ti=(0.4 * L + 0.8 * T) * L / (L + 0.1 * T),
-        td=0.5 * L * T / (0.3 * L + T),
-    )
+    with np.errstate(all="ignore"):
+        K, T, L = (np.float64(v) for v in (K, T, L))
+        return _gains("amigo_pid", {"K": K, "T": T, "theta": L}, kp=(0.2 + 0.45 * T / L) / K,
+                      ti=(0.4 * L + 0.8 * T) * L / (L + 0.1 * T),
+                      td=0.5 * L * T / (0.3 * L + T))
 
 
 #: Ziegler–Nichols closed-loop rule: (kp/Ku, ti/Pu, td/Pu). Besides the 1942 rows (p, pi, pid),

@@ -47,8 +47,8 @@ class ARX:
     """
 
     def __init__(self, a, b, nk: int = 1, dt: float = 1.0):
-        self.a = _checks.finite_array("a", np.atleast_1d(np.asarray(a, dtype=float)), ndim=1)
-        self.b = _checks.finite_array("b", np.atleast_1d(np.asarray(b, dtype=float)), ndim=1)
+        self.a = _checks.finite_array("a", np.atleast_1d(_checks.float_array("a", a)), ndim=1)
+        self.b = _checks.finite_array("b", np.atleast_1d(_checks.float_array("b", b)), ndim=1)
         if self.b.size == 0:
             raise ValueError("b must hold at least one coefficient (b1); got an empty array")
         if not np.any(self.b != 0.0):
@@ -156,8 +156,9 @@ class ARX:
         return np.roots(self.b) if self.nb > 1 else np.empty(0, dtype=complex)
 
     def dcgain(self) -> float:
-        """Steady-state gain B(1)/A(1)."""
-        return float(np.sum(self.b) / np.sum(self.a_poly))
+        """Steady-state gain B(1)/A(1) (±inf for a pole at z = 1)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return float(np.sum(self.b) / np.sum(self.a_poly))
 
     def is_stable(self) -> bool:
         """True when every pole lies strictly inside the unit circle."""
@@ -167,7 +168,16 @@ class ARX:
         """Complex response at z = exp(jω dt) for angular frequencies ``omega`` (rad/s)."""
         omega = _checks.finite_array("omega", omega)
         zinv = np.exp(-1j * omega * self.dt)
-        return np.polyval(self.b_poly[::-1], zinv) / np.polyval(self.a_poly[::-1], zinv)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            num = np.polyval(self.b_poly[::-1], zinv)
+            den = np.polyval(self.a_poly[::-1], zinv)
+            g = num / den
+        overflow = ~np.isfinite(g) & (den != 0)  # (a pole on the unit circle gives inf there)
+        if np.any(overflow):
+            raise ValueError(f"the frequency response at omega={omega[overflow][0]:g} rad/s "
+                             "is beyond the float range (coefficients a, b up to "
+                             f"{np.max(np.abs(self.theta)):.3g})")
+        return g
 
     # -- simulation ---------------------------------------------------------------------------
     def simulate(self, u, e=None) -> np.ndarray:
@@ -213,8 +223,9 @@ class ARX:
         members = np.flatnonzero(bad[:, k]).tolist()
         rho = float(np.max(np.abs(self.poles()))) if self.na else 0.0
         where = f" for batch members {members[:10]}" if y.ndim > 1 else ""
-        cause = (f"the model is unstable (largest pole magnitude {rho:.6g} > 1)" if rho >= 1.0
-                 else "the input or the coefficients are too large for the float range")
+        cause = (f"the model is unstable (A(q⁻¹), the coefficients a, has a pole of magnitude "
+                 f"{rho:.6g} >= 1)" if rho >= 1.0
+                 else "the input u or the coefficients b are too large for the float range")
         raise _checks.SimulationError(
             f"ARX.simulate: the output became non-finite at sample {k} (t = {k * self.dt:g} s)"
             f"{where}: {cause}; shorten the input (a growing but finite output is returned)",

@@ -54,6 +54,11 @@ def check_tf(name: str, G) -> control.TransferFunction:
             f"{name} must be proper (numerator degree <= denominator degree); got degrees "
             f"{num.size - 1} > {den.size - 1}"
         )
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        scaled = np.concatenate([num, den]) / den[0]
+    if not np.all(np.isfinite(scaled)):
+        raise ValueError(f"{name}'s coefficients divided by the leading denominator coefficient "
+                         f"{den[0]:g} are beyond the float range; got num={num}, den={den}")
     return G
 
 
@@ -127,8 +132,16 @@ class DelayedTF:
 
     def frequency_response(self, omega) -> np.ndarray:
         """Exact complex response ``G(jω) exp(-jωθ)`` for ``omega`` in rad/s (no Padé)."""
-        s = 1j * _checks.finite_array("omega", omega)
-        return np.polyval(self._num, s) / np.polyval(self._den, s) * np.exp(-s * self._delay)
+        omega = _checks.finite_array("omega", omega)
+        s = 1j * omega
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            den = np.polyval(self._den, s)
+            g = np.polyval(self._num, s) / den * np.exp(-s * self._delay)
+        overflow = ~np.isfinite(g) & (den != 0)  # (a pole on the axis gives inf there)
+        if np.any(overflow):
+            raise ValueError(f"the frequency response at omega={omega[overflow][0]:g} rad/s is "
+                             f"beyond the float range for num={self.num}, den={self.den}")
+        return g
 
     def pade(self, order: int = 1) -> control.TransferFunction:
         """Rational approximation: the rational part times an ``order``-th order Padé delay.
@@ -287,6 +300,16 @@ def _param(name: str, value: Param, check) -> tuple[float, Callable[[float], flo
     return check(name, value), None
 
 
+def _representable(given: str, *values) -> None:
+    """Refuse parameters whose model coefficients (gain over time constants …) overflow or
+    vanish in floating point."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+        v = np.array(values, dtype=float)
+    if not np.all(np.isfinite(v)) or np.any(v == 0.0):
+        raise ValueError(f"the model with {given} has coefficients beyond the float range (gain "
+                         "over time constants, or their products); rescale time or the gain")
+
+
 def _nonzero(name: str, value) -> float:
     x = _checks.real(name, value)
     if x == 0.0:
@@ -317,6 +340,9 @@ class FOPTD(DelayedTF):
         self.T, self._T = _param("T", T, _checks.positive)
         self.theta, self._theta = _param("theta", theta, _checks.nonnegative)
         self.time_varying = any(f is not None for f in (self._K, self._T, self._theta))
+        with np.errstate(all="ignore"):
+            K, T = np.float64(self.K), np.float64(self.T)
+            _representable(f"K={self.K:g}, T={self.T:g}", K / T, 1.0 / T)
         super().__init__(control.tf([self.K], [self.T, 1.0]), self.theta)
 
     def params_at(self, t: float) -> tuple[float, float, float]:
@@ -352,7 +378,12 @@ class SOPTD(DelayedTF):
         self.T2, self._T2 = _param("T2", T2, _checks.positive)
         self.theta, self._theta = _param("theta", theta, _checks.nonnegative)
         self.time_varying = any(f is not None for f in (self._K, self._T1, self._T2, self._theta))
-        den = np.polymul([self.T1, 1.0], [self.T2, 1.0])
+        with np.errstate(all="ignore"):
+            T1, T2 = np.float64(self.T1), np.float64(self.T2)
+            T12 = T1 * T2
+            den = np.polymul([self.T1, 1.0], [self.T2, 1.0])
+            _representable(f"K={self.K:g}, T1={self.T1:g}, T2={self.T2:g}", T12, self.K / T12,
+                           1.0 / T12, (T1 + T2) / T12)
         super().__init__(control.tf([self.K], den), self.theta)
 
     def params_at(self, t: float) -> tuple[float, float, float, float]:
@@ -378,8 +409,10 @@ def as_model(G, delay: float | None = 0.0, name: str = "G") -> DelayedTF:
     if not isinstance(G, DelayedTF | control.TransferFunction):
         raise TypeError(f"{name} must be a process model (FOPTD, SOPTD, DelayedTF) or a "
                         f"continuous control.TransferFunction; got {G!r} ({type(G).__name__})")
+    if delay is not None:
+        delay = _checks.nonnegative("delay", delay)
     if isinstance(G, DelayedTF):
-        if delay not in (None, 0, 0.0):
+        if delay not in (None, 0.0):
             raise ValueError(
                 f"delay={delay!r} was given with a {type(G).__name__} that already carries its "
                 f"delay ({G.delay:g} s); pass one or the other"

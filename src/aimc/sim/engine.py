@@ -79,10 +79,9 @@ def _series(name: str, spec, t: np.ndarray, N: int) -> np.ndarray:
     if callable(spec):
         v = _vectorised(spec, t)
         if v is None or v.shape not in ((n,), (n, N)):
-            v = np.array([np.broadcast_to(np.asarray(spec(float(tk)), dtype=float), (N,))
-                          for tk in t])
+            v = np.array([_sample(name, spec(float(tk)), N) for tk in t])
     else:
-        v = np.asarray(spec, dtype=float)
+        v = _checks.float_array(name, spec)
     if v.ndim == 0:
         v = np.full(n, float(v))
     if v.shape == (n,):
@@ -95,13 +94,22 @@ def _series(name: str, spec, t: np.ndarray, N: int) -> np.ndarray:
     return v
 
 
+def _sample(name: str, value, N: int) -> np.ndarray:
+    """One sample of a signal function: a number or an (N,) array."""
+    v = _checks.float_array(f"{name}(t)", value)
+    if v.shape not in ((), (N,)):
+        raise ValueError(f"{name}(t) must return a number or an ({N},) array; got shape "
+                         f"{v.shape}")
+    return np.broadcast_to(v, (N,))
+
+
 def _vectorised(spec, t: np.ndarray) -> np.ndarray | None:
     """``spec(t)`` on the whole grid, or None if ``spec`` only takes one time at a time (such a
     function raises TypeError or ValueError on an array: ``math.sin(t)``, ``1 if t > 5 else
     0``); any other error is the user's and propagates."""
     try:
         return np.asarray(spec(t), dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         return None
 
 
@@ -246,14 +254,17 @@ def _run_batch(batch, seed, controller) -> tuple[int | None, list]:
         raise TypeError(f"seed must be an int, a sequence of ints or None; got {seed!r}")
     if seed is not None and not isinstance(seed, int | np.integer):
         seeds = [int(s) for s in seed]
+        if not seeds:
+            raise ValueError("seed must hold one seed per member; got an empty sequence")
         if batch is not None and batch != len(seeds):
             raise ValueError(f"batch={batch} but {len(seeds)} seeds were given")
         batch = len(seeds)
     own = getattr(controller, "batch", batch)
     batch = own if batch is None else _checks.integer("batch", batch, minimum=1)
     if own != batch and hasattr(controller, "batch"):
-        raise ValueError(f"the controller was built with batch={own}, the run has batch={batch}: "
-                         "build the controller with the run's batch")
+        source = f" (one member per seed: len(seed) = {len(seeds)})" if seeds else ""
+        raise ValueError(f"the controller was built with batch={own}, the run has batch={batch}"
+                         f"{source}: build the controller with the run's batch")
     N = 1 if batch is None else batch
     if seeds is None:
         seeds = [None] * N if seed is None else [int(seed) + i for i in range(N)]
@@ -261,6 +272,8 @@ def _run_batch(batch, seed, controller) -> tuple[int | None, list]:
 
 
 def _int_sequence(value) -> bool:
+    if isinstance(value, str | bytes):
+        return False
     try:
         return all(isinstance(s, int | np.integer) and not isinstance(s, bool) for s in value)
     except TypeError:
@@ -283,7 +296,11 @@ def _noise(noise, seeds: list, n: int, N: int) -> np.ndarray:
     """White measurement noise (n, N), member i drawn with ``seeds[i]``."""
     if noise is None:
         return np.zeros((n, N))
-    sigma = np.broadcast_to(_checks.finite_array("noise", noise), (N,))
+    sigma = _checks.finite_array("noise", noise)
+    if sigma.shape not in ((), (N,)):
+        raise ValueError(f"noise must be a number or have shape ({N},) (one standard deviation "
+                         f"per member); got shape {sigma.shape}")
+    sigma = np.broadcast_to(sigma, (N,))
     if np.any(sigma < 0):
         raise ValueError(f"noise must be >= 0; got {noise}")
     return np.stack([np.random.default_rng(s).standard_normal(n) for s in seeds], axis=1) * sigma

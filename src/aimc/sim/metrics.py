@@ -11,6 +11,8 @@ Definitions (time series along axis 0, batch along axis 1):
   size (measured from t = 0);
 * ``steady_state_error``: |r(end) − mean of y over the last 5 % of the run|;
 * ``control_effort``: total variation Σ |u(k) − u(k−1)|;
+* a run that diverges (finite samples too large to square or sum) has integrals of ``inf``,
+  and ``stable`` False;
 * ``stable``: every sample finite, |y| below 100·(max|r| + |step|), and the error not growing at
   the end: its RMS over the last 10 % of the run at most twice that over the preceding 10 %,
   plus 1 % of (max|r| + |step|) so that a settled, noisy response passes.
@@ -41,15 +43,16 @@ def step_metrics(t, r, y, u, band: float = 0.02) -> dict[str, np.ndarray]:
         r = r[:, None]
     r = np.broadcast_to(r, y.shape)
     dt = t[1] - t[0] if t.size > 1 else 1.0
-    e = r - y
     finite = np.all(np.isfinite(y), axis=0) & np.all(np.isfinite(u), axis=0)
-    ae = np.abs(e)
-    out = {
-        "iae": np.sum(ae, axis=0) * dt,
-        "ise": np.sum(e**2, axis=0) * dt,
-        "itae": np.sum(t[:, None] * ae, axis=0) * dt,
-        "control_effort": np.sum(np.abs(np.diff(u, axis=0)), axis=0),
-    }
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverging run's integrals: inf
+        e = r - y
+        ae = np.abs(e)
+        out = {
+            "iae": np.sum(ae, axis=0) * dt,
+            "ise": np.sum(e**2, axis=0) * dt,
+            "itae": np.sum(t[:, None] * ae, axis=0) * dt,
+            "control_effort": np.sum(np.abs(np.diff(u, axis=0)), axis=0),
+        }
     r_end, y0 = r[-1], y[0]
     step = r_end - y0
     size = np.abs(step)

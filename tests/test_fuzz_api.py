@@ -1,0 +1,455 @@
+"""Fuzzing the cheap paths of the public API: constructors, single steps, design functions,
+discretisation and short simulations, fed numbers that are NaN, ±inf, huge, tiny, negative,
+zero, or not numbers at all.
+
+Every call must end in one of two ways: a finite result, or a ``ValueError``/``TypeError`` whose
+message names the argument that was fuzzed (as a word). Any other exception, and any result
+holding a non-finite number, is a failure.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import re
+
+import control
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from aimc import (
+    AIMC,
+    ARX,
+    FOPTD,
+    IMC,
+    MRAC,
+    PID,
+    SOPTD,
+    AdaptiveFilterLaw,
+    ARXEstimator,
+    DelayedTF,
+    DiscreteIMCDesign,
+    IMCDesign,
+    InstrumentalVariableARX,
+    PIDGains,
+    RecursiveLeastSquares,
+    SimulationError,
+    SimulationResult,
+    design_imc,
+    design_imc_discrete,
+    imc_pid,
+    robust_lambda,
+    simc_pi,
+    simulate,
+    ziegler_nichols,
+)
+from aimc.controllers import EstimatorOptions, ModelStructure, SupervisorOptions
+
+SPECIAL = [math.nan, math.inf, -math.inf, 1e300, -1e300, 1e-300, -1e-300, 0.0, -0.0, -1.0, 1.0,
+           0.5, 2.0, 1e10, -1e10, 0, -3, 7, 1]
+NOT_NUMBERS = ["1", "abc", None, True, False, [1.0], [], (1.0, 2.0, 3.0), {"a": 1}, b"x", 1j,
+               object(), np.array([1.0, 2.0])]
+#: Any number, with the special values often.
+NUMBERS = st.one_of(st.sampled_from(SPECIAL), st.floats(allow_nan=True, allow_infinity=True),
+                    st.integers(-10**6, 10**6))
+#: Anything a caller might pass by mistake.
+VALUES = st.one_of(NUMBERS, st.sampled_from(NOT_NUMBERS),
+                   st.lists(st.sampled_from(SPECIAL), min_size=0, max_size=4))
+
+#: Examples per test: capped so the module runs in well under a minute on two busy cores;
+#: AIMC_FUZZ_SCALE=10 (for example) fuzzes ten times longer.
+SCALE = float(os.environ.get("AIMC_FUZZ_SCALE", "1"))
+FUZZ = settings(max_examples=int(80 * SCALE), deadline=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+FEW = settings(max_examples=int(25 * SCALE), deadline=None,
+               suppress_health_check=[HealthCheck.too_slow])
+
+DT = 0.5
+NOMINAL = FOPTD(1.0, 10.0, 2.0)
+
+
+# -- the oracle -------------------------------------------------------------------------------
+
+def assert_finite(x, where="result"):
+    """Every number in ``x`` is finite (PIDGains.ti may be inf: no integral action)."""
+    if x is None or isinstance(x, str | bool):
+        return
+    if isinstance(x, PIDGains):
+        for f in ("kp", "td", "tau_f", "lag"):
+            assert_finite(getattr(x, f), f"{where}.{f}")
+        assert x.ti > 0.0, f"{where}.ti = {x.ti}"
+        return
+    if isinstance(x, IMCDesign):
+        assert_finite([x.lam, x.q.num_array[0, 0], x.q.den_array[0, 0]], where)
+        return
+    if isinstance(x, DiscreteIMCDesign):
+        assert_finite([x.lam, x.alpha, x.q_num, x.q_den, x.g_plus_num], where)
+        return
+    if isinstance(x, ARX):
+        assert_finite([x.a, x.b, x.dt], where)
+        return
+    if isinstance(x, SimulationResult):
+        assert_finite([x.y, x.u, x.y_meas], where)
+        return
+    if isinstance(x, control.TransferFunction):
+        assert_finite([x.num_array[0, 0], x.den_array[0, 0]], where)
+        return
+    if dataclasses.is_dataclass(x):
+        for f in dataclasses.fields(x):
+            assert_finite(getattr(x, f.name), f"{where}.{f.name}")
+        return
+    if isinstance(x, list | tuple):
+        for i, v in enumerate(x):
+            assert_finite(v, f"{where}[{i}]")
+        return
+    if isinstance(x, np.ndarray | float | int | np.number):
+        arr = np.asarray(x)
+        if arr.dtype.kind in "fc":
+            assert np.all(np.isfinite(arr)), f"{where} is not finite: {x!r}"
+
+
+def names_one_of(exc: BaseException, names) -> bool:
+    msg = str(exc)
+    return any(re.search(rf"(?<![A-Za-z0-9_]){re.escape(n)}(?![A-Za-z0-9_])", msg)
+               for n in names)
+
+
+def outcome(call, names, then=None):
+    """Run ``call()``: a finite result, or a ValueError/TypeError naming one of ``names``. With
+    ``then``, ``then(result)`` must end the same way (the fuzzed value may show only there)."""
+    try:
+        result = call()
+        assert_finite(result)
+        if then is not None:
+            then(result)
+    except (ValueError, TypeError) as exc:
+        assert names_one_of(exc, names), (
+            f"{type(exc).__name__} does not name {sorted(names)}: {exc}")
+        return None
+    return result
+
+
+def fuzz_one(data, valid: dict, names=None):
+    """``valid`` with one argument (drawn from ``names``, default all) replaced by a fuzzed
+    value; returns (kwargs, the fuzzed name)."""
+    name = data.draw(st.sampled_from(sorted(names or valid)), label="argument")
+    value = data.draw(VALUES, label=name)
+    return {**valid, name: value}, name
+
+
+# -- constructors, then one checked step ------------------------------------------------------
+
+def step_once(ctrl):
+    """A controller just built takes one ordinary step, with a finite output."""
+    u = ctrl.step(1.0, 0.5) if ctrl.batch is None else ctrl.step(np.ones(ctrl.batch),
+                                                                  np.full(ctrl.batch, 0.5))
+    assert_finite(u, "u")
+
+
+CONSTRUCTORS = {
+    "PID": (PID, dict(gains=PIDGains(2.0, 5.0, 0.5, 0.05), dt=DT, batch=None, limits=(-3, 3),
+                      anti_windup="back-calculation", tt=None, b=1.0, c=0.0)),
+    "PIDGains": (PIDGains, dict(kp=2.0, ti=5.0, td=0.5, tau_f=0.05, lag=0.0)),
+    "IMC": (IMC, dict(nominal=NOMINAL, lam=2.0, dt=DT, n=1, batch=None, delay=0.0,
+                      limits=None, rate_limit=None, zero_radius=1.0, ringing_distance=0.5)),
+    "AIMC": (AIMC, dict(nominal=NOMINAL, lam=2.0, dt=DT, n=1, batch=2, delay=0.0,
+                        forgetting=0.99, prefilter=None, adaptive_lambda=False, mrac=False,
+                        limits=None, rate_limit=None, structure=None, estimator=None,
+                        supervisor=None, zero_radius=1.0, ringing_distance=0.5)),
+    "MRAC": (MRAC, dict(reference_model=(2.0, 2.0), dt=DT, gamma=1.0, sign=1.0,
+                        terms=("uc", "y"), bounds=None, theta0=None, batch=None)),
+    "EstimatorOptions": (EstimatorOptions, dict(f0=10.0, forgetting_rate=None, trace_min=None,
+                                                trace_max=None, reset_threshold=None,
+                                                dead_zone=0.0)),
+    "SupervisorOptions": (SupervisorOptions, dict(margin=0.0, gain_range=(0.2, 5.0),
+                                                  pole_limit=0.999)),
+}
+
+
+@FUZZ
+@given(data=st.data(), which=st.sampled_from(sorted(CONSTRUCTORS)))
+def test_controller_constructors_and_a_first_step(data, which):
+    make, valid = CONSTRUCTORS[which]
+    kwargs, name = fuzz_one(data, valid)
+    then = step_once if which in ("PID", "IMC", "AIMC", "MRAC") else None
+    outcome(lambda: make(**kwargs), {name}, then)
+
+
+@FEW
+@given(data=st.data(), option=st.sampled_from(["adaptive_lambda", "mrac", "estimator",
+                                               "structure"]))
+def test_aimc_option_objects_and_dicts(data, option):
+    value = data.draw(VALUES, label="value")
+    wrapped = {
+        "adaptive_lambda": lambda v: {"lam_max": v},
+        "mrac": lambda v: {"gamma": v},
+        "estimator": lambda v: EstimatorOptions(f0=v),
+        "structure": lambda v: ModelStructure(na=v),
+    }[option]
+
+    def build():
+        return AIMC(NOMINAL, 2.0, DT, **{option: wrapped(value)})
+
+    names = {option, {"adaptive_lambda": "lam_max", "mrac": "gamma", "estimator": "f0",
+                      "structure": "structure.na"}[option]}
+    outcome(build, names, step_once)
+
+
+ESTIMATORS = {
+    "RecursiveLeastSquares": (RecursiveLeastSquares, dict(
+        n_params=2, theta0=None, f0=1000.0, forgetting=1.0, forgetting_rate=None, trace_min=None,
+        trace_max=None, reset_threshold=None, reset_covariance=None, bounds=None, dead_zone=0.0,
+        batch=None, on_nonfinite="raise")),
+    "ARXEstimator": (ARXEstimator, dict(na=1, nb=1, nk=1, dt=1.0, batch=None, f0=1000.0,
+                                        forgetting=1.0)),
+    "InstrumentalVariableARX": (InstrumentalVariableARX, dict(
+        na=1, nb=1, nk=1, dt=1.0, f0=1000.0, forgetting=1.0, n_init=None, theta0=None)),
+    "AdaptiveFilterLaw": (AdaptiveFilterLaw, dict(
+        lam0=1.0, dt=0.1, batch=None, lam_min=None, lam_max=None, settle_band=0.02,
+        settle_time=0.0, ym_floor=None, kappa=1.0, memory="episode", step_threshold=1e-9)),
+}
+
+
+def first_update(est):
+    if isinstance(est, RecursiveLeastSquares):
+        shape = (est.n_params,) if est.batch is None else (est.batch, est.n_params)
+        out = est.update(np.ones(shape), np.ones(shape[:-1]))
+    elif isinstance(est, AdaptiveFilterLaw):
+        out = est.step(1.0, 0.5, 0.4) if est.batch is None else est.step(
+            np.ones(est.batch), np.full(est.batch, 0.5), np.full(est.batch, 0.4))
+    elif getattr(est, "batch", None) is not None:
+        out = est.update(np.ones(est.batch), np.ones(est.batch))
+    else:
+        out = est.update(1.0, 1.0)
+    assert_finite(out, "first update")
+
+
+@FUZZ
+@given(data=st.data(), which=st.sampled_from(sorted(ESTIMATORS)))
+def test_estimator_constructors_and_a_first_update(data, which):
+    make, valid = ESTIMATORS[which]
+    kwargs, name = fuzz_one(data, valid)
+    outcome(lambda: make(**kwargs), {name}, first_update)
+
+
+# -- single steps with fuzzed signals ----------------------------------------------------------
+
+CONTROLLERS = {
+    "PID": lambda: PID(PIDGains(2.0, 5.0, 0.5, 0.05), DT, limits=(-3, 3)),
+    "IMC": lambda: IMC(NOMINAL, 2.0, DT),
+    "AIMC": lambda: AIMC(NOMINAL, 2.0, DT, adaptive_lambda=True, mrac=True),
+    "MRAC": lambda: MRAC((2.0, 2.0), DT),
+}
+
+
+@FUZZ
+@given(which=st.sampled_from(sorted(CONTROLLERS)), r=VALUES, y=VALUES,
+       fuzz=st.sampled_from(["r", "y", "both"]))
+def test_controller_steps(which, r, y, fuzz):
+    ctrl = CONTROLLERS[which]()
+    r = 1.0 if fuzz == "y" else r
+    y = 0.5 if fuzz == "r" else y
+    names = {"r", "y"} if fuzz == "both" else {fuzz}
+    for _ in range(3):  # a bad sample may show only once it is in the history
+        if outcome(lambda: ctrl.step(r, y), names) is None:
+            break
+
+
+@FUZZ
+@given(which=st.sampled_from(["rls", "rls-skip", "arx", "iv", "law"]), a=VALUES, b=VALUES,
+       fuzz=st.sampled_from(["first", "second", "both"]))
+def test_estimator_updates(which, a, b, fuzz):
+    est = {
+        "rls": lambda: RecursiveLeastSquares(2),
+        "rls-skip": lambda: RecursiveLeastSquares(2, on_nonfinite="skip"),
+        "arx": lambda: ARXEstimator(1, 1, 1),
+        "iv": lambda: InstrumentalVariableARX(1, 1, 1),
+        "law": lambda: AdaptiveFilterLaw(1.0, 0.1),
+    }[which]()
+    first, second = {"rls": ("phi", "y"), "rls-skip": ("phi", "y"), "arx": ("u", "y"),
+                     "iv": ("u", "y"), "law": ("r", "y")}[which]
+    ordinary = ([1.0, 0.5] if first == "phi" else 1.0), 0.5
+    x = a if fuzz != "second" else ordinary[0]
+    z = b if fuzz != "first" else ordinary[1]
+    if first == "phi" and fuzz != "second" and isinstance(a, float | int):
+        x = [a, 1.0]  # a bad entry in a regressor of the right length
+    names = {"first": {first}, "second": {second}, "both": {first, second}}[fuzz]
+    for _ in range(3):
+        call = (lambda: est.step(x, z, 0.4)) if which == "law" else (lambda: est.update(x, z))
+        if outcome(call, names) is None:
+            break
+
+
+# -- design functions -----------------------------------------------------------------------
+
+def _ziegler(**k):
+    return ziegler_nichols(**k)
+
+
+DESIGNS = {
+    "design_imc": (design_imc, dict(G=NOMINAL, lam=2.0, delay=0.0, n=None)),
+    "design_imc_discrete": (design_imc_discrete, dict(
+        model=NOMINAL.discretize(DT), lam=2.0, n=1, zero_radius=1.0, ringing_distance=0.5)),
+    "imc_pid": (imc_pid, dict(K=1.0, T=10.0, theta=2.0, lam=2.0, variant="paper")),
+    "simc_pi": (simc_pi, dict(K=1.0, T=10.0, theta=2.0, tau_c=None)),
+    "ziegler_nichols": (_ziegler, dict(G=NOMINAL, delay=0.0, kind="pid")),
+}
+
+
+@FUZZ
+@given(data=st.data(), which=st.sampled_from(sorted(DESIGNS)))
+def test_design_functions_one_argument(data, which):
+    fn, valid = DESIGNS[which]
+    kwargs, name = fuzz_one(data, valid)
+    outcome(lambda: fn(**kwargs), {name})
+
+
+@FUZZ
+@given(K=NUMBERS, T=NUMBERS, theta=NUMBERS, lam=NUMBERS,
+       rule=st.sampled_from(["imc_pid", "allpass", "simc_pi", "design_imc"]))
+def test_foptd_rules_with_every_argument_extreme(K, T, theta, lam, rule):
+    call = {
+        "imc_pid": lambda: imc_pid(K, T, theta, lam),
+        "allpass": lambda: imc_pid(K, T, theta, lam, variant="allpass"),
+        "simc_pi": lambda: simc_pi(K, T, theta, tau_c=lam),
+        "design_imc": lambda: design_imc(FOPTD(K, T, theta), lam),
+    }[rule]
+    outcome(call, {"K", "T", "theta", "lam", "tau_c", "G"})  # G: the model design_imc is given
+
+
+@FEW
+@given(data=st.data())
+def test_robust_lambda_one_argument(data):
+    valid = dict(G=NOMINAL, delay=0.0, uncertainty=lambda w: 0.2 + 0.0 * np.asarray(w), n=None,
+                 omega=None, rtol=1e-9)
+    kwargs, name = fuzz_one(data, valid, names=["G", "delay", "n", "omega", "rtol",
+                                                "uncertainty"])
+    outcome(lambda: robust_lambda(**kwargs), {name})
+
+
+@FEW
+@given(level=NUMBERS, slope=st.sampled_from([0.0, 0.5, 1.0, 2.0, 3.0]), n=st.integers(1, 3))
+def test_robust_lambda_bounds_of_every_size(level, slope, n):
+    def lm(w):
+        return level + 0.0 * np.asarray(w) + np.asarray(w) ** slope * 1e-3
+
+    outcome(lambda: robust_lambda(NOMINAL, uncertainty=lm, n=n), {"uncertainty", "l_m", "n"})
+
+
+# -- models and discretisation -----------------------------------------------------------------
+
+@FUZZ
+@given(K=NUMBERS, T=NUMBERS, T2=NUMBERS, theta=NUMBERS, dt=NUMBERS,
+       kind=st.sampled_from(["FOPTD", "SOPTD"]))
+def test_process_models_and_their_discretisation(K, T, T2, theta, dt, kind):
+    def make():
+        return FOPTD(K, T, theta) if kind == "FOPTD" else SOPTD(K, T, T2, theta)
+
+    names = {"K", "T", "theta"} | ({"T1", "T2"} if kind == "SOPTD" else set())
+    model = outcome(make, names)
+    if model is not None:
+        outcome(lambda: model.frequency_response([0.0, 1.0]), {"omega", "num", "den"})
+        outcome(lambda: model.discretize(dt), {"dt"})
+
+
+@FUZZ
+@given(data=st.data(), which=st.sampled_from(["ARX", "DelayedTF"]))
+def test_model_constructors_one_argument(data, which):
+    if which == "ARX":
+        kwargs, name = fuzz_one(data, dict(a=[-0.5], b=[1.0, 0.5], nk=1, dt=1.0))
+        model = outcome(lambda: ARX(**kwargs), {name})
+        if model is not None:  # (at ω = 0 a pole at z = 1, a = [-1], is a true infinity)
+            outcome(lambda: model.frequency_response([1.0]), {"omega", "a", "b"})
+            outcome(lambda: model.simulate(np.ones(20)), {"u", name})
+    else:
+        kwargs, name = fuzz_one(data, dict(tf=control.tf([1.0], [10.0, 1.0]), delay=2.0))
+        model = outcome(lambda: DelayedTF(**kwargs), {name})
+        if model is not None:
+            outcome(lambda: model.discretize(0.5), {"dt", "delay"})
+
+
+@FEW
+@given(a=st.lists(NUMBERS, min_size=0, max_size=3), b=st.lists(NUMBERS, min_size=0, max_size=3),
+       u=st.lists(NUMBERS, min_size=1, max_size=5))
+def test_arx_models_with_extreme_coefficients_simulate_or_say_why(a, b, u):
+    model = outcome(lambda: ARX(a, b), {"a", "b"})
+    if model is not None:
+        outcome(lambda: model.simulate(u), {"u", "ARX.simulate"})
+
+
+# -- a short simulation ------------------------------------------------------------------------
+
+@FUZZ
+@given(data=st.data(), controller=st.sampled_from(sorted(CONTROLLERS)))
+def test_simulate_a_few_samples(data, controller):
+    valid = dict(plant=NOMINAL, controller=CONTROLLERS[controller](), t_final=2 * DT, dt=DT,
+                 reference=1.0, disturbance=None, noise=None, seed=None, batch=None,
+                 limits=None, rate_limit=None)
+    kwargs, name = fuzz_one(data, valid)
+    names = {name} | ({"disturbance.input", "disturbance.output"} if name == "disturbance"
+                      else set())
+    try:
+        outcome(lambda: simulate(**kwargs), names)
+    except AssertionError:
+        # A long run may diverge: the Lyapunov MRAC on a plant with dead time is unstable (its
+        # docstring says so), and the engine stops it with a SimulationError naming the sample.
+        if not (name == "t_final" and controller == "MRAC"):
+            raise
+        with pytest.raises(SimulationError, match=r"became non-finite at sample \d+"):
+            simulate(**kwargs)
+
+
+# -- what the fuzzer found, kept as fixed examples ---------------------------------------------
+
+FOUND = [
+    (lambda: imc_pid(1e-300, 1e300, 0.0, 1e-300), ValueError, r"imc_pid with K=1e-300.*kp = inf"),
+    (lambda: imc_pid(1.0, 10.0, 2.0, 2.0, variant=np.array([1.0, 2.0])), ValueError,
+     "variant must be one of"),
+    (lambda: MRAC((2.0, 2.0), DT, sign=np.array([1.0, 2.0])), ValueError, "sign must be 1 or -1"),
+    (lambda: design_imc(NOMINAL, 2.0, delay=np.array([1.0, 2.0])), TypeError,
+     "delay must be a real number"),
+    (lambda: design_imc(NOMINAL, 2.0, n=650), ValueError, r"\(λs \+ 1\)\^n with lam=2 and n=650"),
+    (lambda: design_imc_discrete(NOMINAL.discretize(DT), 2.0, n=1245), ValueError,
+     r"lam=2 .* and n=1245 has coefficients beyond the float range"),
+    (lambda: design_imc(FOPTD(1e300, 7.0, 1e300), 1e300), ValueError,
+     r"Q = Gm-\^-1 f with lam=1e\+300"),
+    (lambda: FOPTD(8102432334.0, 4.5e-299, 1.0), ValueError,
+     r"K=8\.10243e\+09, T=4\.5e-299 has coefficients beyond the float range"),
+    (lambda: SOPTD(1e300, 1e-300, 1e-300, 1.0), ValueError, r"T1=1e-300, T2=1e-300"),
+    (lambda: ARX([-0.99], [1.5e308]).frequency_response([0.01]), ValueError,
+     "frequency response at omega=0.01 rad/s is beyond the float range"),
+    (lambda: ARX("abc", [1.0]), TypeError, "a must be a real number or an array"),
+    (lambda: AIMC(NOMINAL, 2.0, DT, structure=ModelStructure(na=304158)), ValueError,
+     "structure.na"),
+    (lambda: PID(PIDGains(2.0, 5.0), 8.98846567431158e307), ValueError,
+     r"discrete PID coefficients .* at dt=8\.98847e\+307"),
+    (lambda: simulate(NOMINAL, IMC(NOMINAL, 2.0, DT), 1.0, DT, noise=[]), ValueError,
+     r"noise must be a number or have shape \(1,\)"),
+    (lambda: simulate(NOMINAL, IMC(NOMINAL, 2.0, DT), 1.0, DT, seed=[]), ValueError,
+     "seed must hold one seed per member"),
+    (lambda: simulate(NOMINAL, IMC(NOMINAL, 2.0, DT), 1.0, DT, seed=b"x"), TypeError,
+     "seed must be an int"),
+    (lambda: simulate(NOMINAL, IMC(NOMINAL, 2.0, DT), 1.0, DT, reference="abc"), TypeError,
+     "reference must be a real number"),
+    (lambda: robust_lambda(NOMINAL, uncertainty=lambda w: 0.2 + 0 * w, omega=[1e300]), None,
+     None),
+]
+
+
+@pytest.mark.parametrize(("call", "error", "match"), FOUND)
+def test_what_the_fuzzer_found(call, error, match):
+    if error is None:
+        assert_finite(call())
+    else:
+        with pytest.raises(error, match=match):
+            call()
+
+
+def test_metrics_of_a_diverging_run_are_inf_without_a_warning():
+    from aimc.sim.metrics import step_metrics
+    t = np.arange(3.0)
+    m = step_metrics(t, np.ones(3), np.array([0.0, 1e200, 1e300]), np.zeros(3))
+    assert m["ise"][0] == math.inf and not m["stable"][0]
