@@ -337,11 +337,22 @@ def test_a_huge_error_with_finite_data_is_refused():
     assert rls.theta.tolist() == [1e300]
 
 
-@settings(max_examples=40, deadline=None)
-@given(scale=st.floats(1e-300, 1e300), f0=st.floats(1e-6, 1e12), lam=st.floats(0.5, 1.0),
-       signs=st.lists(st.sampled_from([-1.0, 0.0, 1.0]), min_size=3, max_size=3))
-def test_property_finite_data_never_leave_a_nonfinite_state(scale, f0, lam, signs):
-    rls = RecursiveLeastSquares(3, f0=f0, forgetting=lam, on_nonfinite="skip")
+def test_a_covariance_that_underflows_to_zero_is_refused_not_divided_by():
+    rls = RecursiveLeastSquares(1, f0=1e-300, trace_min=0.5, on_nonfinite="skip")
+    rls.update([1e165], 1.0)  # d' = 1e-300/1e30 underflows to 0: trace_min/0 used to raise
+    assert rls.skipped.tolist() == [1]
+    assert rls.covariance.tolist() == [[1e-300]]
+
+
+@settings(max_examples=60, deadline=None)
+@given(scale=st.floats(1e-300, 1e300), f0=st.floats(1e-300, 1e300), lam=st.floats(0.5, 1.0),
+       signs=st.lists(st.sampled_from([-1.0, 0.0, 1.0]), min_size=3, max_size=3),
+       options=st.sampled_from([{}, {"trace_min": 0.5, "trace_max": 1e300}, {"trace_max": 10.0},
+                                {"reset_threshold": 1e-3, "reset_covariance": 1.0},
+                                {"forgetting_rate": 0.9}, {"bounds": (-1e3, 1e3)},
+                                {"dead_zone": 1e-3}]))
+def test_property_finite_data_never_leave_a_nonfinite_state(scale, f0, lam, signs, options):
+    rls = RecursiveLeastSquares(3, f0=f0, forgetting=lam, on_nonfinite="skip", **options)
     for k in range(5):
         rls.update(np.array(signs) * scale * (k + 1), scale)
         U, D = rls.factors

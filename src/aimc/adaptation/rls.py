@@ -178,7 +178,7 @@ def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_rese
         scale = 1.0
         if tr > trace_max:
             scale = trace_max / tr
-        elif tr < trace_min:
+        elif tr < trace_min and tr > 0.0:  # (tr = 0: every d_j underflowed, refused below)
             scale = trace_min / tr
         if scale != 1.0:
             for j in range(n):
