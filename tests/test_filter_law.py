@@ -99,3 +99,14 @@ def test_bad_step_input():
     with pytest.raises(ValueError, match=r"r must have shape \(3,\)"):
         batch.step(np.ones(2), np.ones(3), np.ones(3))
     assert law.lam == 1.0  # refused steps change nothing
+
+
+@pytest.mark.parametrize("kappa", [0.0, 1.0])
+@pytest.mark.parametrize("memory", ["episode", "cumulative"])
+def test_an_overflowing_integral_never_makes_lambda_nan(kappa, memory):
+    # |y − ym| = 2e308 overflows to inf; with e = 0 or kappa = 0 the product used to be NaN
+    law = AdaptiveFilterLaw(1.0, 0.1, kappa=kappa, memory=memory)
+    lams = [law.step(1.0, 0.0, 0.0), law.step(1.0, 2.0, 1e-300),
+            law.step(1.0, 1e308, -1e308), law.step(1e308, 1e308, -1e308)]
+    assert all(np.isfinite(lams))
+    assert lams[-2] == (1.0 if kappa == 0.0 else 10.0)  # λ0, or lam_max once the integral is inf

@@ -358,3 +358,9 @@ def test_property_finite_data_never_leave_a_nonfinite_state(scale, f0, lam, sign
         U, D = rls.factors
         assert np.all(np.isfinite(rls.theta)) and np.all(np.isfinite(rls.covariance))
         assert np.all(D > 0) and np.all(np.isfinite(U))
+
+
+def test_an_f0_whose_trace_overflows_is_refused_at_construction():
+    # every update would be refused (trace(F) = inf): say so when the estimator is made
+    with pytest.raises(ValueError, match="f0 has a trace beyond the float range"):
+        RecursiveLeastSquares(2, f0=1e308)

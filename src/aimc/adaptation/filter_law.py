@@ -73,10 +73,13 @@ def law_kernel(S, r, y, ym, dt, cfg, lam):
         S[m, _INBAND] = S[m, _INBAND] + dt if inside else 0.0
         if S[m, _REACHED] > 0.0 and S[m, _SETTLED] == 0.0:
             floor = 0.01 * size if ym_floor < 0.0 else ym_floor
-            S[m, _INT] += abs(e) * abs(y[m] - ym[m]) / max(abs(ym[m]), floor) * dt
+            ratio = abs(y[m] - ym[m]) / max(abs(ym[m]), floor)
+            if e != 0.0 and ratio != 0.0:  # (0 · an overflowed ratio is 0, not NaN)
+                S[m, _INT] += abs(e) * ratio * dt
             if inside and S[m, _INBAND] >= settle_time:
                 S[m, _SETTLED] = 1.0
-        lam[m] = min(max(lam0 * (1.0 + kappa * S[m, _INT]), lam_min), lam_max)
+        growth = kappa * S[m, _INT] if kappa > 0.0 else 0.0  # an integral of inf: lam_max
+        lam[m] = min(max(lam0 * (1.0 + growth), lam_min), lam_max)
 
 
 class AdaptiveFilterLaw:

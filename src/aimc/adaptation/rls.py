@@ -245,6 +245,11 @@ def as_covariance(name: str, value, n: int) -> np.ndarray:
         raise ValueError(f"{name} must be a scalar, shape ({n},) or ({n}, {n}); got {arr.shape}")
     if not np.allclose(F, F.T, rtol=1e-12, atol=0.0):
         raise ValueError(f"{name} must be symmetric")
+    with np.errstate(over="ignore"):
+        trace = float(np.trace(F))
+    if not np.isfinite(trace):
+        raise ValueError(f"{name} has a trace beyond the float range (every update would be "
+                         "refused); scale the data and F0 as in docs/adaptation.md")
     try:
         np.linalg.cholesky(F)
     except np.linalg.LinAlgError:
