@@ -8,6 +8,7 @@ import pytest
 
 from aimc import AIMC, ARX, FOPTD, IMC, MRAC, PID, DelayedTF, PIDGains, imc_pid, simulate
 from aimc.controllers import EstimatorOptions, SupervisorOptions
+from aimc.controllers.aimc import STATUS
 from aimc.sim.engine import Disturbance, SimulationError, step_at
 from aimc.sim.plants import NonlinearPlant
 
@@ -270,3 +271,94 @@ def test_result_signals_are_explicit_fields():
     assert simulate(NOMINAL, PID(PIDGains(1.0, 10.0), DT), 5.0, DT).ym is None
     with pytest.raises(AttributeError):
         res.not_a_signal  # noqa: B018
+
+
+def test_aimc_survives_an_estimator_overflow_keeping_its_last_good_model():
+    # A measurement of 1e160 is finite, but its estimator update would overflow (φᵀFφ beyond
+    # the float range): the controller must not raise in flight; it keeps the model in use and
+    # counts the refusal.
+    ctrl = AIMC(NOMINAL, 2.0, DT, batch=2)
+    for k in range(40):
+        ctrl.step(np.ones(2), np.full(2, 0.02 * k))
+    model = ctrl.current_model(1).theta
+    ctrl.step(np.ones(2), np.array([0.8, 1e160]))
+    ctrl.step(np.ones(2), np.array([0.8, 1e160]))  # −y(k−1) = −1e160 is in φ now
+    assert ctrl.rls.skipped.tolist() == [0, 1]
+    assert ctrl.log["status"][1] == STATUS.index("refused")
+    np.testing.assert_array_equal(ctrl.current_model(1).theta, model)
+    assert np.all(np.isfinite(ctrl.rls.theta)) and np.all(np.isfinite(ctrl.rls.covariance))
+    assert ctrl.summary()["supervisor"]["refused"] == 1
+    for _ in range(3):  # once the sample has left the regressor, the loop runs on
+        assert np.all(np.isfinite(ctrl.step(np.ones(2), np.array([0.8, 0.9]))))
+    assert ctrl.log["status"][1] != STATUS.index("refused")
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"forgetting": 2}, ValueError, r"forgetting must lie in \(0.0, 1.0\]; got 2"),
+    ({"forgetting": "0.9"}, TypeError, "forgetting must be a real number"),
+    ({"estimator": {"f0": 1.0}}, TypeError, "estimator must be an EstimatorOptions"),
+    ({"supervisor": 3}, TypeError, "supervisor must be a SupervisorOptions"),
+    ({"structure": (1, 2, 3)}, TypeError, "structure must be a ModelStructure"),
+    ({"adaptive_lambda": {"lam_mx": 3.0}}, TypeError, "adaptive_lambda got unknown option"),
+    ({"adaptive_lambda": "yes"}, TypeError, "adaptive_lambda must be True, False or a dict"),
+    ({"mrac": {"sign": -1}}, TypeError, "mrac got unknown option"),
+    ({"prefilter": "fast"}, TypeError, "prefilter must be a high-pass corner"),
+])
+def test_aimc_refuses_bad_options_at_construction(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        AIMC(NOMINAL, 2.0, DT, **kwargs)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"f0": -1.0}, "f0 must be > 0"), ({"forgetting_rate": 1.0}, "forgetting_rate must lie"),
+    ({"trace_max": 0.0}, "trace_max must be > 0"), ({"dead_zone": -1.0}, "dead_zone must be"),
+])
+def test_estimator_options_are_checked_when_made(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        EstimatorOptions(**kwargs)
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"controller": None}, TypeError, r"controller must be a controller with reset\(\) and "
+                                      r"step\(r, y\).*lacks reset\(\), step\(\)"),
+    ({"controller": object()}, TypeError, "controller must be a controller"),
+    ({"plant": None}, TypeError, "plant must be an FOPTD"),
+    ({"seed": "seven"}, TypeError, "seed must be an int, a sequence of ints or None"),
+    ({"seed": 1.5}, TypeError, "seed must be an int"),
+    ({"disturbance": 3.0}, TypeError, "disturbance must be a Disturbance"),
+    ({"t_final": 1e300}, ValueError, r"t_final / dt = 2e\+300 samples"),
+])
+def test_simulate_refuses_bad_arguments_naming_them(kwargs, error, match):
+    args = {"plant": NOMINAL, "controller": IMC(NOMINAL, 2.0, DT), "t_final": 5.0, "dt": DT}
+    with pytest.raises(error, match=match):
+        simulate(**{**args, **kwargs})
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"reference_model": "ab"}, TypeError, "reference_model must be a pair"),
+    ({"reference_model": None}, TypeError, "reference_model must be a pair"),
+    ({"reference_model": (math.nan, 1.0)}, ValueError, "reference_model am must be finite"),
+    ({"terms": 3}, TypeError, "terms must be a tuple"),
+    ({"bounds": [1.0]}, TypeError, r"bounds must be a pair \(lower, upper\)"),
+    ({"bounds": ([1.0, 1.0, 1.0], [0.0, 0.0])}, ValueError, "bounds upper must be a number"),
+    ({"gamma": 1e300, "dt": 1e10}, ValueError, "gamma·dt must be a positive finite step"),
+])
+def test_mrac_refuses_bad_options_naming_them(kwargs, error, match):
+    args = {"reference_model": (2.0, 2.0), "dt": DT}
+    with pytest.raises(error, match=match):
+        MRAC(**{**args, **kwargs})
+
+
+def test_step_at_checks_its_arguments_when_made():
+    with pytest.raises(TypeError, match="t0 must be a real number"):
+        step_at("soon")
+
+
+def test_mrac_takes_a_single_term_as_a_string():
+    assert MRAC((2.0, 2.0), DT, terms="uc").terms == ("uc",)
+
+
+def test_a_checked_step_refuses_a_nonfinite_output():
+    pid = PID(PIDGains(1e300, 1.0), DT)
+    with pytest.raises(ValueError, match=r"controller output became non-finite .*r and y up to"):
+        pid.step(1e300, -1e300)

@@ -13,6 +13,7 @@ designs a controller from them uses the values at ``t = 0``.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 
 import control
@@ -24,6 +25,10 @@ from .arx import ARX
 
 #: Delays within this many samples of an integer count are treated as an integer number of samples.
 SAMPLE_TOLERANCE = 1e-9
+
+#: The longest dead time, in samples, that a discretisation or a simulated plant accepts (every
+#: delayed sample is stored).
+MAX_DELAY_SAMPLES = 10**6
 
 Param = float | Callable[[float], float]
 
@@ -49,6 +54,11 @@ def check_tf(name: str, G) -> control.TransferFunction:
             f"{name} must be proper (numerator degree <= denominator degree); got degrees "
             f"{num.size - 1} > {den.size - 1}"
         )
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        scaled = np.concatenate([num, den]) / den[0]
+    if not np.all(np.isfinite(scaled)):
+        raise ValueError(f"{name}'s coefficients divided by the leading denominator coefficient "
+                         f"{den[0]:g} are beyond the float range; got num={num}, den={den}")
     return G
 
 
@@ -122,8 +132,16 @@ class DelayedTF:
 
     def frequency_response(self, omega) -> np.ndarray:
         """Exact complex response ``G(jω) exp(-jωθ)`` for ``omega`` in rad/s (no Padé)."""
-        s = 1j * _checks.finite_array("omega", omega)
-        return np.polyval(self._num, s) / np.polyval(self._den, s) * np.exp(-s * self._delay)
+        omega = _checks.finite_array("omega", omega)
+        s = 1j * omega
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            den = np.polyval(self._den, s)
+            g = np.polyval(self._num, s) / den * np.exp(-s * self._delay)
+        overflow = ~np.isfinite(g) & (den != 0)  # (a pole on the axis gives inf there)
+        if np.any(overflow):
+            raise ValueError(f"the frequency response at omega={omega[overflow][0]:g} rad/s is "
+                             f"beyond the float range for num={self.num}, den={self.den}")
+        return g
 
     def pade(self, order: int = 1) -> control.TransferFunction:
         """Rational approximation: the rational part times an ``order``-th order Padé delay.
@@ -161,6 +179,7 @@ class DelayedTF:
         """
         dt = _checks.positive("dt", dt)
         _checks.choice("fractional", fractional, ("exact", "round", "error"))
+        check_delay_samples(self._delay, dt)
         ell, frac = split_delay(self._delay, dt)
         if frac > 0.0 and fractional == "round":
             ell, frac = round(self._delay / dt), 0.0
@@ -169,13 +188,34 @@ class DelayedTF:
                 f"delay {self._delay} s is {self._delay / dt:.6g} samples of dt={dt} s, not a "
                 "whole number; pass fractional='exact' or 'round'"
             )
-        a_q, h = _sampled_impulse(self.num, self.den, dt, frac)
-        # B(q⁻¹) = A(q⁻¹)·H(q⁻¹), truncated: exact because H is rational with denominator A.
-        b_q = np.convolve(a_q, h)[: h.size]
+        with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+            a_q, h = _sampled_impulse(self.num, self.den, dt, frac)
+            # B(q⁻¹) = A(q⁻¹)·H(q⁻¹), truncated: exact because H is rational with denominator A.
+            b_q = np.convolve(a_q, h)[: h.size]
+        if not (np.all(np.isfinite(a_q)) and np.all(np.isfinite(b_q))):
+            poles = ", ".join(f"{p:.3g}" for p in self.poles())
+            raise ValueError(
+                f"the zero-order-hold discretisation at dt={dt:g} s is not finite for this model "
+                f"(poles {poles or 'none'}; gain {self.dcgain():.3g}): dt or the model's "
+                "coefficients are beyond the float range relative to each other; rescale time or "
+                "choose dt nearer the model's time constants")
+        if not np.any(b_q):
+            raise ValueError(
+                f"the zero-order-hold discretisation at dt={dt:g} s has no input-output path left "
+                f"(poles {', '.join(f'{p:.3g}' for p in self.poles())}): every sampled "
+                "coefficient underflowed; choose dt nearer the model's time constants")
         return ARX.from_polynomials(b_q, a_q, dt=dt, extra_delay=ell)
 
     def __repr__(self) -> str:
         return f"DelayedTF(num={self.num.tolist()}, den={self.den.tolist()}, delay={self.delay:g})"
+
+
+def check_delay_samples(delay: float, dt: float) -> None:
+    """Refuse a dead time of more than :data:`MAX_DELAY_SAMPLES` samples, naming both."""
+    if delay / dt > MAX_DELAY_SAMPLES:
+        raise ValueError(
+            f"the dead time {delay:g} s is {delay / dt:.3g} samples of dt={dt:g} s, more than "
+            f"the {MAX_DELAY_SAMPLES:.0e} that are stored; choose a larger dt (or rescale time)")
 
 
 def split_delay(delay: float, dt: float) -> tuple[int, float]:
@@ -228,7 +268,9 @@ def _sampled_impulse(num, den, dt, frac):
         d = num[-1] / den[-1]
         h[1 if frac > 0.0 else 0] = d
         return a_q, h
-    A, B, C, D = signal.tf2ss(num, den)
+    with warnings.catch_warnings():  # tiny leading coefficients: the result is checked instead
+        warnings.simplefilter("ignore", signal.BadCoefficients)
+        A, B, C, D = signal.tf2ss(num, den)
     D = float(D.squeeze())
     C = C[0]
     phi, gamma0, gamma1 = zoh_matrices(A, B[:, 0], dt, frac)
@@ -256,6 +298,16 @@ def _param(name: str, value: Param, check) -> tuple[float, Callable[[float], flo
     if callable(value):
         return check(f"{name}(0)", value(0.0)), value
     return check(name, value), None
+
+
+def _representable(given: str, *values) -> None:
+    """Refuse parameters whose model coefficients (gain over time constants …) overflow or
+    vanish in floating point."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+        v = np.array(values, dtype=float)
+    if not np.all(np.isfinite(v)) or np.any(v == 0.0):
+        raise ValueError(f"the model with {given} has coefficients beyond the float range (gain "
+                         "over time constants, or their products); rescale time or the gain")
 
 
 def _nonzero(name: str, value) -> float:
@@ -288,6 +340,9 @@ class FOPTD(DelayedTF):
         self.T, self._T = _param("T", T, _checks.positive)
         self.theta, self._theta = _param("theta", theta, _checks.nonnegative)
         self.time_varying = any(f is not None for f in (self._K, self._T, self._theta))
+        with np.errstate(all="ignore"):
+            K, T = np.float64(self.K), np.float64(self.T)
+            _representable(f"K={self.K:g}, T={self.T:g}", K / T, 1.0 / T)
         super().__init__(control.tf([self.K], [self.T, 1.0]), self.theta)
 
     def params_at(self, t: float) -> tuple[float, float, float]:
@@ -323,7 +378,12 @@ class SOPTD(DelayedTF):
         self.T2, self._T2 = _param("T2", T2, _checks.positive)
         self.theta, self._theta = _param("theta", theta, _checks.nonnegative)
         self.time_varying = any(f is not None for f in (self._K, self._T1, self._T2, self._theta))
-        den = np.polymul([self.T1, 1.0], [self.T2, 1.0])
+        with np.errstate(all="ignore"):
+            T1, T2 = np.float64(self.T1), np.float64(self.T2)
+            T12 = T1 * T2
+            den = np.polymul([self.T1, 1.0], [self.T2, 1.0])
+            _representable(f"K={self.K:g}, T1={self.T1:g}, T2={self.T2:g}", T12, self.K / T12,
+                           1.0 / T12, (T1 + T2) / T12)
         super().__init__(control.tf([self.K], den), self.theta)
 
     def params_at(self, t: float) -> tuple[float, float, float, float]:
@@ -343,10 +403,16 @@ class SOPTD(DelayedTF):
         )
 
 
-def as_model(G, delay: float | None = 0.0) -> DelayedTF:
-    """Accept a process model, or a ``TransferFunction`` plus a delay, as a :class:`DelayedTF`."""
+def as_model(G, delay: float | None = 0.0, name: str = "G") -> DelayedTF:
+    """Accept a process model, or a ``TransferFunction`` plus a delay, as a :class:`DelayedTF`
+    (``name`` is the argument's name in error messages)."""
+    if not isinstance(G, DelayedTF | control.TransferFunction):
+        raise TypeError(f"{name} must be a process model (FOPTD, SOPTD, DelayedTF) or a "
+                        f"continuous control.TransferFunction; got {G!r} ({type(G).__name__})")
+    if delay is not None:
+        delay = _checks.nonnegative("delay", delay)
     if isinstance(G, DelayedTF):
-        if delay not in (None, 0, 0.0):
+        if delay not in (None, 0.0):
             raise ValueError(
                 f"delay={delay!r} was given with a {type(G).__name__} that already carries its "
                 f"delay ({G.delay:g} s); pass one or the other"

@@ -25,16 +25,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _checks
+from .._checks import SimulationError
 from .metrics import step_metrics
 from .plants import Plant, as_plant
-
-
-class SimulationError(ValueError):
-    """A run produced a non-finite signal; ``step``, ``time`` and ``members`` say where."""
-
-    def __init__(self, message: str, step: int, time: float, members: list[int]):
-        super().__init__(message)
-        self.step, self.time, self.members = step, time, members
 
 
 @dataclass(frozen=True)
@@ -49,8 +42,14 @@ class Disturbance:
     output: object = None
 
 
+#: The longest run :func:`simulate` accepts, in samples (its arrays are (samples, batch)).
+MAX_SAMPLES = 10**8
+
+
 def step_at(t0: float, size: float = 1.0) -> Callable[[np.ndarray], np.ndarray]:
     """A step of ``size`` at ``t0``, vectorised over t (for references and disturbances)."""
+    t0 = _checks.real("t0", t0)
+    size = _checks.real("size", size)
     return lambda t: np.where(np.asarray(t) >= t0, size, 0.0)
 
 
@@ -80,10 +79,9 @@ def _series(name: str, spec, t: np.ndarray, N: int) -> np.ndarray:
     if callable(spec):
         v = _vectorised(spec, t)
         if v is None or v.shape not in ((n,), (n, N)):
-            v = np.array([np.broadcast_to(np.asarray(spec(float(tk)), dtype=float), (N,))
-                          for tk in t])
+            v = np.array([_sample(name, spec(float(tk)), N) for tk in t])
     else:
-        v = np.asarray(spec, dtype=float)
+        v = _checks.float_array(name, spec)
     if v.ndim == 0:
         v = np.full(n, float(v))
     if v.shape == (n,):
@@ -96,13 +94,22 @@ def _series(name: str, spec, t: np.ndarray, N: int) -> np.ndarray:
     return v
 
 
+def _sample(name: str, value, N: int) -> np.ndarray:
+    """One sample of a signal function: a number or an (N,) array."""
+    v = _checks.float_array(f"{name}(t)", value)
+    if v.shape not in ((), (N,)):
+        raise ValueError(f"{name}(t) must return a number or an ({N},) array; got shape "
+                         f"{v.shape}")
+    return np.broadcast_to(v, (N,))
+
+
 def _vectorised(spec, t: np.ndarray) -> np.ndarray | None:
     """``spec(t)`` on the whole grid, or None if ``spec`` only takes one time at a time (such a
     function raises TypeError or ValueError on an array: ``math.sin(t)``, ``1 if t > 5 else
     0``); any other error is the user's and propagates."""
     try:
         return np.asarray(spec(t), dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         return None
 
 
@@ -202,6 +209,17 @@ def simulate(
     """
     t_final = _checks.positive("t_final", t_final)
     dt = _checks.positive("dt", dt)
+    _checks.has_methods("controller", controller, ("reset", "step"),
+                        "a controller with reset() and step(r, y) (PID, IMC, AIMC, MRAC or your "
+                        "own)")
+    if plant is None:
+        raise TypeError("plant must be an FOPTD, SOPTD, DelayedTF, ARX, python-control system or "
+                        "an object with reset/output/step; got None")
+    samples = t_final / dt
+    if not samples <= MAX_SAMPLES:
+        raise ValueError(f"t_final / dt = {samples:.3g} samples (t_final={t_final:g} s, "
+                         f"dt={dt:g} s) exceeds the limit of {MAX_SAMPLES:.0e}; use a shorter "
+                         "run or a longer dt")
     c_dt = getattr(controller, "dt", None)
     if c_dt is not None and not math.isclose(c_dt, dt, rel_tol=1e-9):
         raise ValueError(f"the controller's dt={c_dt} differs from the simulation's dt={dt}")
@@ -231,23 +249,41 @@ def simulate(
 def _run_batch(batch, seed, controller) -> tuple[int | None, list]:
     """The run's batch (``None`` for a single run) and the noise seed of every member."""
     seeds = None
+    if isinstance(seed, bool) or not (seed is None or isinstance(seed, int | np.integer)
+                                      or _int_sequence(seed)):
+        raise TypeError(f"seed must be an int, a sequence of ints or None; got {seed!r}")
     if seed is not None and not isinstance(seed, int | np.integer):
         seeds = [int(s) for s in seed]
+        if not seeds:
+            raise ValueError("seed must hold one seed per member; got an empty sequence")
         if batch is not None and batch != len(seeds):
             raise ValueError(f"batch={batch} but {len(seeds)} seeds were given")
         batch = len(seeds)
     own = getattr(controller, "batch", batch)
     batch = own if batch is None else _checks.integer("batch", batch, minimum=1)
     if own != batch and hasattr(controller, "batch"):
-        raise ValueError(f"the controller was built with batch={own}, the run has batch={batch}: "
-                         "build the controller with the run's batch")
+        source = f" (one member per seed: len(seed) = {len(seeds)})" if seeds else ""
+        raise ValueError(f"the controller was built with batch={own}, the run has batch={batch}"
+                         f"{source}: build the controller with the run's batch")
     N = 1 if batch is None else batch
     if seeds is None:
         seeds = [None] * N if seed is None else [int(seed) + i for i in range(N)]
     return batch, seeds
 
 
+def _int_sequence(value) -> bool:
+    if isinstance(value, str | bytes):
+        return False
+    try:
+        return all(isinstance(s, int | np.integer) and not isinstance(s, bool) for s in value)
+    except TypeError:
+        return False
+
+
 def _disturbance(disturbance) -> Disturbance:
+    if disturbance is not None and not isinstance(disturbance, dict | Disturbance):
+        raise TypeError("disturbance must be a Disturbance, a dict with keys 'input'/'output' or "
+                        f"None; got {disturbance!r}")
     if isinstance(disturbance, dict):
         unknown = set(disturbance) - {"input", "output"}
         if unknown:
@@ -260,7 +296,11 @@ def _noise(noise, seeds: list, n: int, N: int) -> np.ndarray:
     """White measurement noise (n, N), member i drawn with ``seeds[i]``."""
     if noise is None:
         return np.zeros((n, N))
-    sigma = np.broadcast_to(_checks.finite_array("noise", noise), (N,))
+    sigma = _checks.finite_array("noise", noise)
+    if sigma.shape not in ((), (N,)):
+        raise ValueError(f"noise must be a number or have shape ({N},) (one standard deviation "
+                         f"per member); got shape {sigma.shape}")
+    sigma = np.broadcast_to(sigma, (N,))
     if np.any(sigma < 0):
         raise ValueError(f"noise must be >= 0; got {noise}")
     return np.stack([np.random.default_rng(s).standard_normal(n) for s in seeds], axis=1) * sigma
