@@ -90,6 +90,9 @@ def integer(name: str, value: object, minimum: int | None = None) -> int:
 def float_array(name: str, value: object) -> np.ndarray:
     """Return ``value`` as a float array (entries may be non-finite), or raise naming ``name``
     if it is not made of real numbers."""
+    kind = type(value)
+    if (kind is np.ndarray and value.dtype == np.float64) or kind is float:  # the fast path
+        return np.asarray(value)
     if isinstance(value, str | bytes) or value is None:
         raise TypeError(f"{name} must be a real number or an array of them; got {value!r}")
     try:

@@ -77,12 +77,11 @@ KEPT, ERROR_ONLY, UPDATED, REFUSED = 0, 1, 2, 3
 
 
 @njit(cache=True)
-def _restore(U, D, theta, lam, err, work, saved, b):
-    """Put member ``b``'s state back from its copy in ``work[b]`` and ``saved[b]`` (see
-    :func:`_ud_update`)."""
+def _restore(U, D, theta, lam, err, work, b):
+    """Put member ``b``'s state back from its copy in ``work[b]`` (see :func:`_ud_update`)."""
     n = D.shape[1]
-    err[b] = saved[b, 0]
-    lam[b] = saved[b, 1]
+    err[b] = work[b, 5 + n, 0]
+    lam[b] = work[b, 6 + n, 0]
     for j in range(n):
         D[b, j] = work[b, 3, j]
         theta[b, j] = work[b, 4, j]
@@ -93,7 +92,7 @@ def _restore(U, D, theta, lam, err, work, saved, b):
 
 @kernel
 def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_reset, err, work,
-               saved, status):
+               status):
     """Bierman U-D update of every batch member not flagged in ``bad``; returns how many
     members' updates were refused.
 
@@ -101,12 +100,12 @@ def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_rese
     every partial sum α_j of Bierman's algorithm and every d_j positive and finite (trace(F) =
     Σ d_j (1 + Σ_i U_ij²) finite with every d_j > 0 finite implies U finite). Otherwise the
     member keeps U, D, θ̂, λ1 and ε⁰ bit for bit: the update runs in place after the member's
-    state is copied into its scratch ``work[b]`` (shape (n + 5, n): rows 0–2 the algorithm's
-    f = Uᵀφ, v = D f and K = F φ; row 3 D, row 4 θ̂, rows 5 … 5 + n − 1 U) and ``saved[b]``
-    (ε⁰, λ1), and the copy is put back if the result is invalid. ``status[b]``
-    records what happened: KEPT (flagged input), ERROR_ONLY (inside the dead zone: only ε⁰
-    changes), UPDATED or REFUSED. With ``cfg[6] > 0`` (all or nothing) one refused member puts
-    every member back, so that no member changes. Nothing is allocated.
+    state is copied into its scratch ``work[b]`` (shape (n + 7, n): rows 0–2 the algorithm's
+    f = Uᵀφ, v = D f and K = F φ; row 3 D, row 4 θ̂, rows 5 … 5 + n − 1 U, then ε⁰ and λ1 in
+    column 0 of rows 5 + n and 6 + n), and the copy is put back if the result is invalid.
+    ``status[b]`` records what happened: KEPT (flagged input), ERROR_ONLY (inside the dead
+    zone: only ε⁰ changes), UPDATED or REFUSED. With ``cfg[6] > 0`` (all or nothing) one refused
+    member puts every member back, so that no member changes. Nothing is allocated.
 
     cfg = [lam0 (variable-forgetting rate, 0 for constant), dead_zone, trace_min, trace_max,
            reset_threshold, use_bounds, all_or_nothing].
@@ -130,8 +129,8 @@ def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_rese
             continue
         lb = lam[b]
         # the state as it was: ε⁰, λ1, D, θ̂, U
-        saved[b, 0] = err[b]
-        saved[b, 1] = lb
+        work[b, 5 + n, 0] = err[b]
+        work[b, 6 + n, 0] = lb
         err[b] = e
         if dead_zone > 0.0 and abs(e) <= dead_zone:
             status[b] = ERROR_ONLY
@@ -205,7 +204,7 @@ def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_rese
                 lam[b] = lam0 * lb + 1.0 - lam0
         else:
             status[b] = REFUSED
-            _restore(U, D, theta, lam, err, work, saved, b)
+            _restore(U, D, theta, lam, err, work, b)
     n_refused = 0
     for b in range(N):
         if status[b] == REFUSED:
@@ -213,9 +212,9 @@ def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_rese
     if n_refused > 0 and cfg[6] > 0.0:
         for b in prange(N):
             if status[b] == ERROR_ONLY:
-                err[b] = saved[b, 0]
+                err[b] = work[b, 5 + n, 0]
             elif status[b] == UPDATED:
-                _restore(U, D, theta, lam, err, work, saved, b)
+                _restore(U, D, theta, lam, err, work, b)
     return n_refused
 
 
@@ -382,8 +381,7 @@ class RecursiveLeastSquares:
             self._theta0 = np.broadcast_to(t0, (N, n)).copy()
         if use_bounds and np.any((self._theta0 < self._lower) | (self._theta0 > self._upper)):
             raise ValueError("theta0 must lie within bounds")
-        self._work = np.empty((N, n + 5, n))  # the kernel's scratch: a copy of each state
-        self._saved = np.empty((N, 2))
+        self._work = np.empty((N, n + 7, n))  # the kernel's scratch: a copy of each state
         self._bad = np.zeros(N, dtype=np.bool_)
         self._status = np.zeros(N, dtype=np.int8)
         self._status_ro = self._status.view()
@@ -470,8 +468,7 @@ class RecursiveLeastSquares:
                                            "the estimator state is unchanged"))
         n_refused = self._kernel(self._U, self._D, self._theta, self._lam, phi, y, self._bad,
                                  self._cfg, self._lower, self._upper, self._U_reset,
-                                 self._D_reset, self._err, self._work, self._saved,
-                                 self._status)
+                                 self._D_reset, self._err, self._work, self._status)
         if n_refused:
             refused = self._status == REFUSED
             if self.on_nonfinite == "raise":
