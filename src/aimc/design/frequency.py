@@ -39,6 +39,18 @@ def frequency_grid(model: DelayedTF, points: int = 4000, decades: float = 3.0) -
     return np.logspace(lo, hi, points)
 
 
+def _grid(model: DelayedTF, omega, decades: float) -> np.ndarray:
+    """``omega`` checked as an increasing grid of frequencies >= 0, or a 20000-point
+    :func:`frequency_grid` over ``decades``."""
+    if omega is None:
+        return frequency_grid(model, points=20000, decades=decades)
+    w = _checks.finite_array("omega", omega, ndim=1)
+    if w.size < 2 or np.any(np.diff(w) <= 0) or w[0] < 0:
+        raise ValueError("omega must be an increasing grid of at least two frequencies >= 0 "
+                         f"(rad/s); got {w}")
+    return w
+
+
 def _sign_and_order(model: DelayedTF) -> tuple[float, int]:
     """Sign of the low-frequency asymptote k·s^m of the rational part, and m."""
     num, den = model.num[::-1], model.den[::-1]  # lowest power first
@@ -113,11 +125,7 @@ def ultimate_point(G, delay: float = 0.0, omega=None) -> UltimatePoint:
         first-order process without delay).
     """
     model = as_model(G, delay)
-    w = (frequency_grid(model, points=20000, decades=4.0) if omega is None
-         else _checks.finite_array("omega", omega, ndim=1))
-    if w.size < 2 or np.any(np.diff(w) <= 0) or w[0] < 0:
-        raise ValueError("omega must be an increasing grid of at least two frequencies >= 0 "
-                         f"(rad/s); got {w}")
+    w = _grid(model, omega, decades=4.0)
     excess = phase(model, w) + np.pi
     below = np.nonzero(excess <= 0.0)[0]
     if below.size == 0:
@@ -190,11 +198,7 @@ def loop_margins(controller, G, delay: float = 0.0, omega=None) -> LoopMargins:
         Frequency grid in rad/s (default: :func:`frequency_grid` with 20000 points).
     """
     model = as_model(G, delay)
-    w = (frequency_grid(model, points=20000, decades=3.0) if omega is None
-         else _checks.finite_array("omega", omega, ndim=1))
-    if w.size < 2 or np.any(np.diff(w) <= 0) or w[0] < 0:
-        raise ValueError("omega must be an increasing grid of at least two frequencies >= 0 "
-                         f"(rad/s); got {w}")
+    w = _grid(model, omega, decades=3.0)
     if not (isinstance(controller, control.TransferFunction) or callable(controller)):
         raise TypeError("controller must be a control.TransferFunction or a callable returning "
                         f"C(jω) for an array of ω; got {controller!r}")

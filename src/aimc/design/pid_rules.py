@@ -207,17 +207,23 @@ def imc_pi(K: float, T: float, theta: float, lam: float) -> PIDGains:
     return _gains("imc_pi", {"K": K, "T": T, "theta": theta, "lam": lam}, kp=kp, ti=T)
 
 
+def _simc_tau_c(tau_c, theta: float) -> float:
+    """SIMC's closed-loop time constant: ``tau_c``, or the "tight" τc = θ; τc + θ must be > 0."""
+    tau_c = theta if tau_c is None else _checks.nonnegative("tau_c", tau_c)
+    if tau_c + theta <= 0.0:
+        raise ValueError("tau_c + theta must be > 0; got tau_c = theta = 0: the process has no "
+                         "dead time, so the default 'tight' tau_c = theta is 0 too; give "
+                         "tau_c > 0")
+    return tau_c
+
+
 def simc_pi(K: float, T: float, theta: float, tau_c: float | None = None) -> PIDGains:
     """SIMC PI for FOPTD (Skogestad 2003): ``kp = T/(K(τc + θ))``, ``ti = min(T, 4(τc + θ))``.
 
     ``tau_c`` defaults to the "tight" choice ``τc = θ`` (then needs θ > 0).
     """
     K, T, theta = _foptd(K, T, theta)
-    tau_c = theta if tau_c is None else _checks.nonnegative("tau_c", tau_c)
-    if tau_c + theta <= 0.0:
-        raise ValueError("tau_c + theta must be > 0; got tau_c = theta = 0: the process has no "
-                         "dead time, so the default 'tight' tau_c = theta is 0 too; give "
-                         "tau_c > 0")
+    tau_c = _simc_tau_c(tau_c, theta)
     with np.errstate(all="ignore"):
         kp = np.float64(T) / (np.float64(K) * (np.float64(tau_c) + theta))
         ti = min(np.float64(T), 4.0 * (np.float64(tau_c) + theta))
@@ -240,11 +246,7 @@ def simc_pid(
     T2 = _checks.positive("T2", T2)
     T1, T2 = max(T1, T2), min(T1, T2)
     theta = _checks.nonnegative("theta", theta)
-    tau_c = theta if tau_c is None else _checks.nonnegative("tau_c", tau_c)
-    if tau_c + theta <= 0.0:
-        raise ValueError("tau_c + theta must be > 0; got tau_c = theta = 0: the process has no "
-                         "dead time, so the default 'tight' tau_c = theta is 0 too; give "
-                         "tau_c > 0")
+    tau_c = _simc_tau_c(tau_c, theta)
     with np.errstate(all="ignore"):
         T1, T2, K, tau_c = (np.float64(v) for v in (T1, T2, K, tau_c))
         kc = T1 / (K * (tau_c + theta))
