@@ -204,3 +204,11 @@ def test_linearize_checks_its_arguments():
     strong = PARAMS.with_values(propulsion={"static_thrust": 30000.0, "zero_thrust_speed": 600.0})
     top = trim(strong, 300.0, 0.0, 32000.0)
     assert np.all(np.isfinite(linearize(top, strong).A))  # at the top of the atmosphere
+
+
+def test_an_elevator_limit_that_is_zero_in_radians_is_refused_by_trim():
+    # 5e-324° is a valid float > 0 in degrees but underflows to 0 rad: no elevator travel
+    p = load_params().with_values(surfaces={"elevator_limit_deg": 5e-324})
+    with pytest.raises(ValueError, match=r"no trim at .* elevator_limit_deg = 4.94066e-324° "
+                                         r"leaves the elevator no travel"):
+        trim(p, 45.0, -0.03, 30.0)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import control
 import numpy as np
+from numba import njit
 from scipy import optimize
 
 from .. import _checks
@@ -51,10 +52,9 @@ from .dynamics import (
     lift_drag,
     stall_constant,
 )
-from .params import P_ASTALL, P_LIM, AircraftParams, load_params
+from .params import P_ASTALL, P_LIM, AircraftParams, as_params
 
 Z_NAMES = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta", "psi", "h")
-U_NAMES = ("elevator", "aileron", "rudder", "throttle")
 LON, LON_U = (0, 1, 4, 7), (0, 3)
 LAT, LAT_U = (2, 3, 5, 6), (1, 2)
 
@@ -149,22 +149,19 @@ STALL_STEP = math.radians(40.0) / 4000
 STALL_SEARCH_DEG = 90.0
 
 
-def _params(params) -> AircraftParams:
-    """``params`` (default: the shipped aircraft), checked to be an AircraftParams."""
-    if params is None:
-        return load_params()
-    if not isinstance(params, AircraftParams):
-        raise TypeError(f"params must be an AircraftParams (from load_params); got "
-                        f"{type(params).__name__}")
-    return params
-
-
 def lift_curve(params: AircraftParams, alpha) -> np.ndarray:
     """CL of the stall blend (:func:`~aimc.uav.dynamics.lift_drag`) at angles of attack
     ``alpha`` (rad, 1-D)."""
     P = params.vector()
-    c0 = stall_constant(P)
-    return np.array([lift_drag(a, math.sin(a), math.cos(a), P, c0)[0] for a in alpha])
+    return _lift_curve(np.asarray(alpha, dtype=float), P, stall_constant(P))
+
+
+@njit(cache=True)
+def _lift_curve(alpha, P, c0):
+    cl = np.empty(alpha.size)
+    for i in range(alpha.size):
+        cl[i] = lift_drag(alpha[i], math.sin(alpha[i]), math.cos(alpha[i]), P, c0)[0]
+    return cl
 
 
 def stall_speed(params: AircraftParams | None = None,
@@ -182,7 +179,7 @@ def stall_speed(params: AircraftParams | None = None,
         zero incidence) or rises all the way to 90° — naming the ``[aero]`` keys of the stall
         blend; or if the altitude is outside the modelled atmosphere.
     """
-    params = _params(params)
+    params = as_params(params)
     h = check_height("altitude", altitude)
     n = round(math.radians(STALL_SEARCH_DEG) / STALL_STEP)
     alphas = np.arange(n + 1) * STALL_STEP
@@ -230,7 +227,7 @@ def trim(params: AircraftParams | None = None, airspeed: float = 45.0, gamma: fl
         ``[surfaces] elevator_limit_deg`` allows, or an angle of attack outside −10° to the
         stall.
     """
-    params = _params(params)
+    params = as_params(params)
     V = _checks.positive("airspeed", airspeed)
     if V > MAX_SPEED:
         raise ValueError(f"airspeed must be at most {MAX_SPEED:g} m/s (the aerodynamic model is "
@@ -265,6 +262,10 @@ def trim(params: AircraftParams | None = None, airspeed: float = 45.0, gamma: fl
                                      gtol=1e-14)
         return sol.x, float(np.max(np.abs(residual(sol.x)))), lo, hi
 
+    if not lim > 0.0:  # a limit of a few denormal degrees is 0 rad
+        raise ValueError(f"no trim at {where}: [surfaces] elevator_limit_deg = "
+                         f"{params['surfaces']['elevator_limit_deg']:g}° leaves the elevator no "
+                         "travel")
     x, res, lo, hi = solve(lim)
     a, de, dt = x
     if res > 1e-6 or abs(de) >= lim * (1 - 1e-9):
@@ -382,7 +383,7 @@ def linearize(point: TrimPoint, params: AircraftParams | None = None,
     """
     if not isinstance(point, TrimPoint):
         raise TypeError(f"point must be a TrimPoint (from trim); got {type(point).__name__}")
-    params = _params(params)
+    params = as_params(params)
     rel_step = _checks.in_range("rel_step", rel_step, 0.0, 0.01, low_open=True)
     check_height("point.altitude", point.altitude)
     P = params.with_switches(gear=False).vector()
