@@ -17,7 +17,7 @@ PUBLIC = {
             "PIDGains RecursiveLeastSquares SOPTD SimulationError SimulationResult UltimatePoint "
             "ZieglerNicholsGains amigo_pi amigo_pid design_imc design_imc_discrete factorize "
             "filter_tf imc_pi imc_pid loop_margins phase robust_lambda simc_pi simc_pid simulate "
-            "step_at ultimate_point ziegler_nichols NonlinearPlant",
+            "step_at ultimate_point ziegler_nichols",
     "aimc.uav": "Aircraft AircraftParams LinearModel TrimPoint Wind linearize load_params modes "
                 "short_period stall_speed trim",
     "aimc.autoland": "Autopilot AutopilotDesign LandingResult StandardTrack design_autopilot fly "
@@ -35,7 +35,8 @@ def test_public_names_stay_importable_where_they_were(module):
 
 
 def test_nonlinear_plant_lives_in_sim():
-    from aimc.sim import NonlinearPlant
+    from aimc.sim import NonlinearPlant  # in 0.1 it was aimc.plants.NonlinearPlant
+    assert "NonlinearPlant" in aimc.__all__
     assert aimc.NonlinearPlant is NonlinearPlant
 
 

@@ -169,3 +169,10 @@ def has_methods(name: str, value: object, methods: tuple[str, ...], what: str) -
     if missing:
         raise TypeError(f"{name} must be {what}; got {value!r} ({type(value).__name__}), which "
                         f"lacks {', '.join(m + '()' for m in missing)}")
+
+
+def boolean(name: str, value: object) -> bool:
+    """Return ``value`` as a bool if it is one (Python's or numpy's), or raise naming ``name``."""
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be True or False; got {value!r}")
+    return bool(value)

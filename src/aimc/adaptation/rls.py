@@ -85,8 +85,8 @@ def _restore(U, D, theta, lam, err, work, b):
     for j in range(n):
         D[b, j] = work[b, 3, j]
         theta[b, j] = work[b, 4, j]
-    for i in range(n):
-        for j in range(n):
+    for j in range(n):  # U is unit upper triangular: only its strict upper part changes
+        for i in range(j):
             U[b, i, j] = work[b, 5 + i, j]
 
 
@@ -138,8 +138,8 @@ def _ud_update(U, D, theta, lam, phi, y, bad, cfg, lower, upper, U_reset, D_rese
         for j in range(n):
             work[b, 3, j] = D[b, j]
             work[b, 4, j] = theta[b, j]
-        for i in range(n):
-            for j in range(n):
+        for j in range(n):  # the strict upper part of U, all an update changes
+            for i in range(j):
                 work[b, 5 + i, j] = U[b, i, j]
         for j in range(n):
             s = 0.0
@@ -328,7 +328,7 @@ class RecursiveLeastSquares:
         if n > MAX_PARAMS:
             raise ValueError(f"n_params must be <= {MAX_PARAMS} (F alone takes n² numbers per "
                              f"member); got {n}")
-        self.batch = None if batch is None else _checks.integer("batch", batch, minimum=1)
+        self.batch = _checks.batch("batch", batch)
         N = 1 if self.batch is None else self.batch
         self.forgetting = _checks.in_range("forgetting", forgetting, 0.0, 1.0, low_open=True)
         if forgetting_rate is None:

@@ -199,6 +199,9 @@ class Autopilot:
         self.t_ground = np.zeros(N)
         self.theta_touch = np.zeros(N)
         self._r_low = np.zeros(N)
+        self._zeros = np.zeros(N)  # read-only references and measurements of the loops
+        self._ground_speed = np.full(N, self.track.ground_speed)
+        self._washout = self.dt / (WASHOUT + self.dt)  # the yaw damper's washout per period
         self.q_cmd = np.zeros(N)
         self.theta_cmd = np.zeros(N)
         self.commands = np.zeros((N, N_CMD))
@@ -208,7 +211,7 @@ class Autopilot:
         """Bumpless start of the loops whose derivatives act on measurements."""
         self.height.prime(self.track.height(m["north"]), self.wheel_height(m))
         self.pitch.prime(m["theta"], m["theta"])
-        self.speed.prime(np.full(self.batch, self.track.ground_speed), m["ground_speed"])
+        self.speed.prime(self._ground_speed, m["ground_speed"])
         self.roll.prime(np.zeros(self.batch), m["phi"])
         self.cross.prime(np.zeros(self.batch), m["east"])
         self._primed = True
@@ -221,7 +224,7 @@ class Autopilot:
     def step(self, m: dict, wow: np.ndarray) -> np.ndarray:
         """One control period: measurements (:mod:`aimc.uav.sensors`) and weight-on-wheels in,
         commands (N, 6) out."""
-        N, dt = self.batch, self.dt
+        dt = self.dt
         if not self._primed:
             self._prime(m)
         newly = wow & ~self.on_ground
@@ -231,37 +234,34 @@ class Autopilot:
         air = ~self.on_ground
         # ---- longitudinal ----------------------------------------------------------------
         x = m["north"]
-        h_track = np.ascontiguousarray(self.track.height(x))
+        h_track = self.track.height(x)
         seg_ff = np.where(x < self.track.arrival, self.theta_ff["level"],
                           np.where(x < self.track.shallow_start, self.theta_ff["steep"],
                                    self.theta_ff["shallow"]))
-        theta_air = (seg_ff + self.height.advance(h_track,
-                                                   np.ascontiguousarray(self.wheel_height(m)))
+        theta_air = (seg_ff + self.height.advance(h_track, self.wheel_height(m))
                      + self.k_sink * m["vd"])  # −kp td dh/dt with dh/dt = −vd
         ramp = _limit(self.t_ground / GROUND_PITCH_RAMP, 0.0, 1.0)
         theta_ground = self.theta_touch + (THETA_GROUND - self.theta_touch) * ramp
         self.theta_cmd = _limit(np.where(air, theta_air, theta_ground), *THETA_LIMITS)
         self.q_cmd = _limit(
-            self.pitch.advance(self.theta_cmd, np.ascontiguousarray(m["theta"]))
+            self.pitch.advance(self.theta_cmd, m["theta"])
             - self.k_pitch_rate * m["q"], -Q_MAX, Q_MAX)
-        u = self.inner.advance(self.q_cmd, np.ascontiguousarray(m["q"]))
+        u = self.inner.advance(self.q_cmd, m["q"])
         # once the nose is down the elevator goes neutral: at roll-out speeds it has no
         # authority left and the pitch loops would only wind up
         elevator = np.where(self.t_ground > GROUND_PITCH_RAMP + ELEVATOR_RELEASE, 0.0,
                             self.elevator_ff - u)
         v_meas = np.where(air, m["ground_speed"], self.track.ground_speed)
-        thr = self.throttle_ff + self.speed.advance(np.full(N, self.track.ground_speed),
-                                                     np.ascontiguousarray(v_meas))
+        thr = self.throttle_ff + self.speed.advance(self._ground_speed, v_meas)
         throttle = np.where(air, thr, 0.0)
         brake = np.where(self.t_ground > BRAKE_DELAY, 1.0, 0.0)
         # ---- lateral ---------------------------------------------------------------------
         chi = np.arctan2(m["ve"], m["vn"])
-        chi_cmd = self.cross.advance(np.zeros(N), np.ascontiguousarray(m["east"]))
-        phi_air = self.course.advance(np.ascontiguousarray(_wrap(chi_cmd - chi)), np.zeros(N))
+        chi_cmd = self.cross.advance(self._zeros, m["east"])
+        phi_air = self.course.advance(_wrap(chi_cmd - chi), self._zeros)
         phi_cmd = np.where(air, phi_air, 0.0)
-        aileron = self.roll.advance(np.ascontiguousarray(phi_cmd), np.ascontiguousarray(m["phi"]))
-        a = dt / (WASHOUT + dt)
-        self._r_low += a * (m["r"] - self._r_low)
+        aileron = self.roll.advance(phi_cmd, m["phi"])
+        self._r_low += self._washout * (m["r"] - self._r_low)
         # positive rudder yaws the nose left (Cnδr < 0): δr = k_r r damps the yaw rate
         yaw_damper = self.design.yaw_damper * (m["r"] - self._r_low)
         # on the ground: steer the heading (toward the centreline) with the nose wheel, and with

@@ -54,7 +54,6 @@ from .track import StandardTrack
 START_BEFORE_ARRIVAL = 300.0  # m
 STOP_SPEED = 0.5  # m/s
 BOUNCE_HEIGHT = 0.05  # m
-SUBSTEPS = 2
 
 RECORDED = ("north", "east", "height", "airspeed", "ground_speed", "sink_rate", "pitch",
             "bank", "heading", "q", "q_cmd", "theta_cmd", "elevator", "throttle", "wow")
@@ -165,8 +164,9 @@ class _Touchdowns:
         ac.step(cmd)
         wow = ac.weight_on_wheels
         new = wow & ~self.touched
-        for i in np.flatnonzero(new):
-            self.metrics[i] = self._contact(ac, i)
+        if new.any():
+            for i in np.flatnonzero(new):
+                self.metrics[i] = self._contact(ac, i)
         self.touched |= wow
         self.max_lift = np.where(self.touched & ~new,
                                  np.maximum(self.max_lift, ac.wheel_height), self.max_lift)

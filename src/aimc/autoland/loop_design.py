@@ -52,6 +52,7 @@ from ..design.continuous import design_imc
 from ..design.pid_rules import PIDGains, ZieglerNicholsGains, simc_pi, ziegler_nichols
 from ..models.arx import ARX
 from ..models.process import DelayedTF
+from ..uav.atmosphere import G0
 from ..uav.params import AircraftParams, load_params
 from ..uav.trim import LinearModel, TrimPoint, linearize, trim
 from .track import StandardTrack
@@ -245,15 +246,15 @@ def design_autopilot(params: AircraftParams | None = None, dt: float = 0.02,
                     ti=math.inf,
                     td=float(max(0.0, 2 * ROLL_ZETA * ROLL_WN + l_p) / ROLL_WN**2),
                     tau_f=dt)
-    course = PIDGains(kp=COURSE_WC * V / 9.80665, ti=4.0 / COURSE_WC)
-    track = PIDGains(kp=TRACK_WC / V, ti=math.inf)
+    course = PIDGains(kp=COURSE_WC * V / G0, ti=4.0 / COURSE_WC)
+    cross_track = PIDGains(kp=TRACK_WC / V, ti=math.inf)
     n_dr = BL[2, 1]  # ṙ per rudder
     dutch = next(e for e in np.linalg.eigvals(AL) if e.imag > 1e-9)
     wn, zeta = abs(dutch), -dutch.real / abs(dutch)
     k_r = -2.0 * (0.5 - zeta) * wn / n_dr if zeta < 0.5 else 0.0
     return AutopilotDesign(dt=dt, lam_q=lam_q, nominal=nominal, landing=landing, gm_nominal=gm,
                            arx_nominal=arx, inner_pid=inner_pid, pitch=pitch, height=height,
-                           speed=speed, roll=roll, course=course, track=track,
+                           speed=speed, roll=roll, course=course, track=cross_track,
                            yaw_damper=float(k_r),
                            loop_models={"inner": G_inner, "pitch": P_theta, "height": P_h})
 

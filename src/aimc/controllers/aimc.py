@@ -60,6 +60,7 @@ from .imc import IMC
 from .mrac import MRAC
 
 STATUS = ("updated", "insufficient-excitation", "unstable", "gain", "non-invertible", "refused")
+_REFUSED = STATUS.index("refused")
 
 
 @kernel
@@ -79,7 +80,7 @@ def supervise_kernel(theta, err, phi, y, J, weight, margin, na, pole_limit, gain
     N, p = theta.shape
     for m in prange(N):
         if rls_status[m] == KEPT or rls_status[m] == REFUSED:
-            status[m] = 5
+            status[m] = _REFUSED
             continue
         e_mod = y[m]
         for i in range(na):
@@ -344,8 +345,8 @@ class AIMC(IMC):
         self._a = np.tile(m.a, (N, 1)) if m.na else np.zeros((N, 0))
         self._b = np.tile(m.b, (N, 1))
         L = self._q_num.shape[1]
-        self._q_num = np.tile(self._q_num[0], (N, 1))
-        self._q_den = np.tile(self._q_den[0], (N, 1))
+        self._q_num = np.zeros((N, L))  # the design kernel writes Q before the IMC step reads it
+        self._q_den = np.zeros((N, L))
         super()._allocate(N)
         self.rls.reset()
         self._J = np.zeros((N, 2))
@@ -353,9 +354,9 @@ class AIMC(IMC):
         self._phi = np.zeros((N, m.na + m.nb))
         # the estimator's (filtered) data: past outputs, inputs and the last raw samples
         self._uf_hist = np.zeros((N, m.nk + m.nb - 1))
-        self._hp = np.zeros((N, 2))  # high-pass outputs of u, y
-        self._lp = np.zeros((N, 2, 2))  # low-pass sections of u, y
-        self._last = np.zeros((N, 2))  # last raw u, y
+        self._hp = np.zeros((2, N))  # high-pass outputs of u, y
+        self._lp = np.zeros((2, 2, N))  # the two low-pass sections of u, y
+        self._last = np.zeros((2, N))  # last raw u, y
         self._status = np.zeros(N, dtype=np.int64)
         self._counts = np.zeros(len(STATUS), dtype=np.int64)
         self._alpha = np.full(N, self.design.alpha)
@@ -378,15 +379,15 @@ class AIMC(IMC):
         """The same filter L on u and y: a first-order high-pass (1 − q⁻¹)/(1 − ρ q⁻¹), then,
         with a low-pass corner, two first-order low-pass sections (1 − β)/(1 − β q⁻¹)."""
         hp, rho = self._hp, self._hp_pole
-        hp[:, 0] = rho * hp[:, 0] + (u - self._last[:, 0])
-        hp[:, 1] = rho * hp[:, 1] + (y - self._last[:, 1])
-        self._last[:, 0], self._last[:, 1] = u, y
+        hp[0] = rho * hp[0] + (u - self._last[0])
+        hp[1] = rho * hp[1] + (y - self._last[1])
+        self._last[0], self._last[1] = u, y
         if self._lp_pole is None:
-            return hp[:, 0].copy(), hp[:, 1].copy()
+            return hp[0], hp[1]  # views, read within this sample
         lp, b = self._lp, self._lp_pole
-        lp[:, :, 0] = b * lp[:, :, 0] + (1.0 - b) * hp
-        lp[:, :, 1] = b * lp[:, :, 1] + (1.0 - b) * lp[:, :, 0]
-        return lp[:, 0, 1].copy(), lp[:, 1, 1].copy()
+        lp[0] = b * lp[0] + (1.0 - b) * hp
+        lp[1] = b * lp[1] + (1.0 - b) * lp[0]
+        return lp[1, 0], lp[1, 1]
 
     def _estimate(self, y) -> np.ndarray:
         """Step 1: φ(k−1) from the measured outputs and applied inputs (filtered if asked),
@@ -401,7 +402,7 @@ class AIMC(IMC):
                 self._uf_hist[:, 1:] = self._uf_hist[:, :-1]
                 self._uf_hist[:, 0] = uf
             u_data, y_data = self._uf_hist, yf
-        self._phi[:, :na] = -self._y_hist
+        np.negative(self._y_hist, out=self._phi[:, :na])
         self._phi[:, na:] = u_data[:, nk - 1: nk - 1 + nb]
         self.rls.advance(self._phi, y_data)
         if na:
@@ -430,7 +431,8 @@ class AIMC(IMC):
             np.exp(-self.dt / self._lam, out=self._alpha)
         # 6. MRAC compensation
         if self.mrac is not None:
-            np.clip(self._u + self.mrac.advance(r, y), *self.limits, out=self._u)
+            np.add(self._u, self.mrac.advance(r, y), out=self._u)
+            np.clip(self._u, *self.limits, out=self._u)
             self._u_hist[:, 0] = self._u
         return self._u
 
@@ -479,8 +481,6 @@ def _switch_options(name: str, value, allowed: tuple[str, ...]) -> dict | None:
 
 def _checked_structure(s: ModelStructure, nominal: ARX) -> ModelStructure:
     """The structure with every ``None`` filled from the nominal model, checked."""
-    if not isinstance(s, ModelStructure):
-        raise TypeError(f"structure must be a ModelStructure; got {type(s).__name__}")
     na = nominal.na if s.na is None else _checks.integer("structure.na", s.na, minimum=0)
     nk = nominal.nk if s.nk is None else _checks.integer("structure.nk", s.nk, minimum=1)
     nb = (nominal.nk + nominal.nb - nk if s.nb is None

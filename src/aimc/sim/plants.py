@@ -302,12 +302,10 @@ class ARXPlant(Plant):
         self._y_hist = np.zeros((N, max(self.na, 1)))
         self._u_hist = np.zeros((N, self.nk + self.nb))
         self._y = np.zeros(N)
-        self._y_out = np.zeros(N)
 
     def observe(self) -> np.ndarray:
-        """y(k) (an internal buffer)."""
-        self._y_out[:] = self._y
-        return self._y_out
+        """y(k) (an internal buffer, valid until the next ``advance``)."""
+        return self._y
 
     def advance(self, u: np.ndarray, t: float) -> None:
         """Record u(k) and compute y(k+1)."""

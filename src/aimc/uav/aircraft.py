@@ -50,7 +50,7 @@ from .dynamics import (
     check_quaternions,
     observe_kernel,
 )
-from .params import P_LIM, AircraftParams, load_params
+from .params import P_LIM, AircraftParams, as_params
 from .sensors import N_SIGNALS, S_PHI, S_PSI, S_VD, S_VN, Sensors, true_signals
 from .wind import DT_RANGE, Wind
 
@@ -91,12 +91,7 @@ class Aircraft:
     def __init__(self, params: AircraftParams | None = None, *, batch: int = 1,
                  dt: float = 0.01, wind: Wind | None = None, seed: int = 0,
                  sensors: bool = True):
-        if params is None:
-            params = load_params()
-        elif not isinstance(params, AircraftParams):
-            raise TypeError(f"params must be an AircraftParams (from load_params); got "
-                            f"{type(params).__name__}")
-        self.params = params
+        self.params = as_params(params)
         self.batch = _checks.integer("batch", batch, minimum=1)
         self.dt = _checks.in_range("dt", dt, *DT_RANGE)
         for rate, what in fastest_modes(params):
@@ -108,8 +103,7 @@ class Aircraft:
         elif not isinstance(wind, Wind):
             raise TypeError(f"wind must be a Wind; got {type(wind).__name__}")
         self.wind = wind.for_batch(self.batch, self.dt)
-        if not isinstance(sensors, bool | np.bool_):
-            raise TypeError(f"sensors must be True or False; got {sensors!r}")
+        _checks.boolean("sensors", sensors)
         self.sensors = Sensors(self.params, seed=seed, enabled=sensors, batch=self.batch)
         self._P = self.params.vector()
         self._rk4 = RK4(self.batch)
@@ -259,7 +253,7 @@ class Aircraft:
 
     def measure(self) -> dict[str, np.ndarray]:
         """One sample of the sensors (:mod:`aimc.uav.sensors`)."""
-        return self.sensors.measure(self.signals)
+        return self.sensors.sample(self.signals)  # the state was checked by reset and step
 
 
 def _refuse(bad: np.ndarray, value: np.ndarray, what: str, allowed: str) -> None:

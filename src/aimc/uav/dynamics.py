@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit, prange
 
 from .._jit import kernel
-from .atmosphere import RHO0, density_fast
+from .atmosphere import G0, RHO0, density_fast
 from .params import (
     N_PARAMS,
     P_AERO_ON,
@@ -106,7 +106,7 @@ from .params import (
     P_VMAX,
 )
 
-G = 9.80665
+G = G0
 #: Columns of the state.
 (X_PN, X_PE, X_PD, X_U, X_V, X_W, X_Q0, X_Q1, X_Q2, X_Q3, X_P, X_Q, X_R, X_ELEVATOR, X_AILERON,
  X_RUDDER, X_THROTTLE) = range(17)
@@ -152,13 +152,11 @@ def air_velocity(u, v, w, r00, r01, r02, r10, r11, r12, r20, r21, r22, wn, we, w
 
 @njit(cache=True, inline="always")
 def air_angles(ur, vr, wr):
-    """Airspeed, angle of attack and sideslip from the air-relative velocity."""
+    """Airspeed and angle of attack from the air-relative velocity."""
     va = math.sqrt(ur * ur + vr * vr + wr * wr)
     if va < MIN_AIRSPEED:
-        return va, 0.0, 0.0
-    alpha = math.atan2(wr, ur)
-    beta = math.asin(min(max(vr / va, -1.0), 1.0))
-    return va, alpha, beta
+        return va, 0.0
+    return va, math.atan2(wr, ur)
 
 
 @njit(cache=True, inline="always")
@@ -410,7 +408,7 @@ def integrate(X, C, W, Gust, P, h, stages, K):
             ur, vr, wr = air_velocity(u, v, w, r00, r01, r02, r10, r11, r12, r20, r21, r22,
                                       W[k, 0], W[k, 1], W[k, 2], Gust[k, 0], Gust[k, 1],
                                       Gust[k, 2])
-            va, alpha, _ = air_angles(ur, vr, wr)
+            va, alpha = air_angles(ur, vr, wr)
             fx = m * gravity * r20
             fy = m * gravity * r21
             fz = m * gravity * r22

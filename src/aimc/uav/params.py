@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .atmosphere import G0
+
 DEFAULT_FILE = "uav200.toml"
 
 
@@ -178,7 +180,7 @@ class AircraftParams:
     @property
     def weight(self) -> float:
         """Weight at standard gravity (N)."""
-        return self.mass * 9.80665
+        return self.mass * G0
 
     def with_switches(self, **switches: bool) -> AircraftParams:
         """A copy with parts of the model switched off (``gravity``, ``aero``, ``thrust``,
@@ -422,3 +424,13 @@ def _build(values: dict, source: str) -> AircraftParams:
     inertia = _inertia(values)
     _check_derived(values)
     return AircraftParams(values=values, inertia=inertia, source=source)
+
+
+def as_params(params) -> AircraftParams:
+    """``params`` (default: the shipped aircraft), checked to be an AircraftParams."""
+    if params is None:
+        return load_params()
+    if not isinstance(params, AircraftParams):
+        raise TypeError(f"params must be an AircraftParams (from load_params); got "
+                        f"{type(params).__name__}")
+    return params

@@ -101,16 +101,16 @@ class Sensors:
 
     def __init__(self, params: AircraftParams, seed: int = 0, enabled: bool = True, *,
                  batch: int | None = None):
-        if not isinstance(enabled, bool | np.bool_):
-            raise TypeError(f"enabled must be True or False; got {enabled!r}")
+        _checks.boolean("enabled", enabled)
         s = params["sensors"]
         self.noise = np.array([s[f"{_KEY[n]}_noise"] for n in SIGNALS]) * float(enabled)
         self.bias = np.array([s[f"{_KEY[n]}_bias"] for n in SIGNALS]) * float(enabled)
-        self.batch = None if batch is None else _checks.integer("batch", batch, minimum=1)
+        self.batch = _checks.batch("batch", batch)
         n = 1 if self.batch is None else self.batch
         self.seed = check_seed(seed, n)
         self._seeds = (self.seed + np.arange(n)).astype(np.uint64)
         self._buf = np.zeros((n, N_SIGNALS))
+        self._noisy = bool(np.any(self.noise))
         self.reset()
 
     def reset(self) -> None:
@@ -125,12 +125,18 @@ class Sensors:
             raise ValueError(f"true must have shape {shape}; got {np.shape(true)}")
         if not np.all(np.isfinite(true)):
             raise ValueError("true must be finite")
+        return self.sample(true)
+
+    def sample(self, true: np.ndarray) -> dict[str, np.ndarray]:
+        """:meth:`measure` without its checks of ``true``, for the aircraft's own finite
+        signals (each (N,) array of the dict is contiguous)."""
         values = true
-        if np.any(self.noise):
+        if self._noisy:
             _noise(self._seeds, self._step, N_SIGNALS, self._buf)
             values = values + (self._buf[0] if self.batch is None else self._buf) * self.noise
         self._step += 1
         values = values + self.bias
         if self.batch is None:
             return {name: float(values[j]) for j, name in enumerate(SIGNALS)}
-        return {name: values[:, j] for j, name in enumerate(SIGNALS)}
+        rows = np.ascontiguousarray(values.T)
+        return {name: rows[j] for j, name in enumerate(SIGNALS)}

@@ -192,10 +192,8 @@ class Wind:
                             f"{turbulence!r}")
         self.turbulence = _checks.choice("turbulence", turbulence, tuple(W20))
         self.w20 = W20[self.turbulence]
-        if not isinstance(shear, bool | np.bool_):
-            raise TypeError(f"shear must be True or False; got {shear!r}")
-        self.shear = bool(shear)
-        self.batch = None if batch is None else _checks.integer("batch", batch, minimum=1)
+        self.shear = _checks.boolean("shear", shear)
+        self.batch = _checks.batch("batch", batch)
         n = 1 if self.batch is None else self.batch
         self.seed = check_seed(seed, n)
         self.rate = _checks.in_range("rate", rate, *RATE_RANGE)
