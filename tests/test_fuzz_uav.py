@@ -11,13 +11,24 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from aimc.uav import Aircraft, TrimPoint, Wind, linearize, load_params, stall_speed, trim
+from aimc.uav import (
+    Aircraft,
+    TrimPoint,
+    Wind,
+    linearize,
+    load_params,
+    pitch_limits,
+    stall_speed,
+    trim,
+)
 from aimc.uav.dynamics import N_CMD, N_STATE, X_PD, X_Q0, X_THROTTLE, X_U, derivatives
-from aimc.uav.params import POINTS, RANGES
+from aimc.uav.params import OPTIONAL, POINTS, RANGES
 
 SHIPPED_TEXT = (resources.files("aimc.data") / "uav200.toml").read_text()
 SHIPPED = tomllib.loads(SHIPPED_TEXT)
-KEYS = [(section, key) for section, keys in SHIPPED.items() for key in keys]
+#: Every key: those of the shipped file, then the optional ones it leaves out.
+KEYS = ([(section, key) for section, keys in SHIPPED.items() for key in keys]
+        + [(section, key) for section, keys in OPTIONAL.items() for key in keys])
 PARAMS = load_params()
 LANDING = trim(PARAMS, 45.0, -math.asin(2.0 / 45.0), 30.0)
 FAST = settings(max_examples=60, deadline=None,
@@ -76,6 +87,8 @@ def _names(message: str, *names: str) -> bool:
 def _finite_params(p) -> None:
     assert np.all(np.isfinite(p.vector())) and np.all(np.isfinite(p.inertia))
     assert np.min(np.linalg.eigvalsh(p.inertia)) > 0
+    nose_first, tail_strike = pitch_limits(p)
+    assert math.isfinite(nose_first) and abs(tail_strike) < math.pi / 2
 
 
 def _check_downstream(p) -> None:
@@ -157,8 +170,8 @@ def test_a_section_that_is_not_a_table_is_named(tmp_path_factory, section, value
 @given(st.sampled_from(sorted(RANGES)), st.floats(0.0, 1.0))
 def test_values_across_the_allowed_ranges_load_and_fly(key, fraction):
     # anywhere inside a key's range (within two decades of the shipped value for the wide ones)
-    section = next(s for s, keys in SHIPPED.items() if key in keys)
-    r, v0 = RANGES[key], SHIPPED[section][key]
+    section = next(s for s, keys in PARAMS.values.items() if key in keys)
+    r, v0 = RANGES[key], PARAMS[section][key]
     lo, hi = max(r.low, -1e3), min(r.high, 1e3)
     if v0 > 0 and hi / max(lo, 1e-12) > 1e3:
         lo, hi = max(lo, v0 / 100), min(hi, v0 * 100)
@@ -170,6 +183,58 @@ def test_values_across_the_allowed_ranges_load_and_fly(key, fraction):
         assert key in str(exc), str(exc)
         return
     _check_downstream(p)
+
+
+points = st.one_of(st.lists(odd_floats, min_size=3, max_size=3),
+                   st.lists(st.floats(-120, 120), min_size=3, max_size=3),
+                   st.lists(st.floats(-3, 3), min_size=0, max_size=4), odd_values)
+
+
+@FAST
+@given(points)
+def test_a_tail_point_is_refused_naming_it_or_works(tmp_path_factory, tail):
+    doc = {s: dict(k) for s, k in SHIPPED.items()}
+    doc["gear"]["tail"] = tail
+    path = tmp_path_factory.getbasetemp() / "fuzz.toml"
+    path.write_text(_toml(doc))
+    for load in (lambda: load_params(path), lambda: PARAMS.with_values(gear={"tail": tail})):
+        try:
+            p = load()
+        except ValueError as exc:
+            assert "[gear] tail" in str(exc), (tail, str(exc))
+            continue
+        x, y, z = p["gear"]["tail"]
+        assert x < -0.25 and -100 <= y <= 100 and 0 < z <= 20  # behind the mains, below the c.g.
+        _check_downstream(p)
+
+
+@FAST
+@given(st.floats(-0.25, 100.0), st.floats(-1.0, 1.0), st.floats(0.01, 2.0))
+def test_a_tail_ahead_of_the_mains_is_refused(x, y, z):
+    with pytest.raises(ValueError, match=r"\[gear\] tail must lie behind the main wheels"):
+        PARAMS.with_values(gear={"tail": [x, y, z]})
+
+
+@FAST
+@given(st.sampled_from(sorted(OPTIONAL["sensors"])), st.one_of(odd_values, st.floats(-2e4, 2e4)))
+def test_altimeter_keys_are_refused_naming_the_key_or_measure(key, value):
+    try:
+        p = PARAMS.with_values(sensors={key: value})
+    except ValueError as exc:
+        assert "[sensors]" in str(exc) and key in str(exc), (key, value, str(exc))
+        return
+    assert p["sensors"][key] in RANGES[key]
+    ac = Aircraft(p)
+    ac.reset(LANDING.state)  # 30 m up
+    agl = ac.measure()["agl"][0]
+    assert math.isnan(agl) == (30.0 > p["sensors"]["altimeter_range"])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.one_of(odd_values, st.sampled_from([PARAMS["gear"], "uav200.toml", 1])))
+def test_pitch_limits_refuse_what_is_not_params(params):
+    with pytest.raises(TypeError, match="params must be an AircraftParams"):
+        pitch_limits(params)
 
 
 # -- trim, stall speed, linearisation ---------------------------------------------------------
@@ -276,9 +341,13 @@ def test_a_state_inside_the_envelope_flies_finitely_under_any_finite_commands(X,
     for _ in range(10):
         ac.step(np.array(cmd))
     assert np.all(np.isfinite(ac.X))
-    for values in (ac.airspeed, ac.alpha, ac.beta, ac.euler, ac.velocity_ned, ac.wheel_height):
+    for values in (ac.airspeed, ac.alpha, ac.beta, ac.euler, ac.velocity_ned, ac.wheel_height,
+                   ac.tail_height):
         assert np.all(np.isfinite(values))
-    assert all(np.all(np.isfinite(v)) for v in ac.measure().values())
+    m = ac.measure()
+    assert all(np.all(np.isfinite(v)) for k, v in m.items() if k != "agl")
+    in_range = ac.height <= PARAMS["sensors"]["altimeter_range"]  # else no reading: nan
+    assert np.all(np.isfinite(m["agl"][in_range])) and np.all(np.isnan(m["agl"][~in_range]))
 
 
 @settings(max_examples=80, deadline=None)

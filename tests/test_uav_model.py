@@ -220,8 +220,54 @@ def test_sensors_unbatched_and_batched_draw_alike():
         assert x["q"] != y["q"][1]  # member 1 has its own noise
     one.reset()
     assert one.measure(true) == a[0]
-    with pytest.raises(ValueError, match=r"true must have shape \(14,\)"):
+    with pytest.raises(ValueError, match=r"true must have shape \(15,\)"):
         one.measure(np.tile(true, (2, 1)))
+
+
+def test_the_altimeter_is_the_last_signal_and_leaves_the_others_draws_alone():
+    from aimc.uav.sensors import N_SIGNALS, S_AGL, S_HEIGHT, S_R, SIGNALS, Sensors
+    from aimc.uav.wind import normal
+
+    assert SIGNALS[-1] == "agl" and S_AGL == N_SIGNALS - 1 == 14 and S_R == 13
+    sensors = Sensors(PARAMS, seed=11, batch=2)
+    true = np.tile(np.linspace(1.0, 2.0, N_SIGNALS), (2, 1))
+    for step in range(3):
+        m = sensors.measure(true)
+        for k in range(2):  # the 14 signals of before: deviate 14 step + j of stream 0x5EED5
+            for j, name in enumerate(SIGNALS[:S_AGL]):
+                noise = float(normal((11 + k) ^ 0x5EED5, 14 * step + j))
+                assert m[name][k] == true[k, j] + noise * sensors.noise[j] + sensors.bias[j]
+    assert sensors.noise[S_AGL] == 0.02 and sensors.noise[S_HEIGHT] == 0.05
+
+
+def test_the_altimeter_reads_the_height_with_its_noise_and_bias_within_its_range():
+    from aimc.uav.sensors import S_AGL, S_HEIGHT
+
+    p = PARAMS.with_values(sensors={"altimeter_bias": 0.3, "altimeter_noise": 0.1,
+                                    "altimeter_range": 25.0})
+    ac = Aircraft(p.with_switches(gear=False), batch=2)
+    X = np.tile(LANDING.state, (2, 1))
+    X[:, X_PD] = [-20.0, -30.0]
+    ac.reset(X)
+    assert ac.signals[0, S_AGL] == ac.signals[0, S_HEIGHT] == 20.0  # flat ground: −pd
+    low = np.array([ac.measure()["agl"] for _ in range(4000)])
+    assert np.all(np.isnan(low[:, 1]))  # 30 m: beyond the range, no reading
+    assert np.mean(low[:, 0]) == pytest.approx(20.3, abs=0.01)
+    assert np.std(low[:, 0]) == pytest.approx(0.1, rel=0.05)
+    exact = Aircraft(p.with_switches(gear=False), batch=2, sensors=False)
+    exact.reset(X)
+    m = exact.measure()
+    assert m["agl"][0] == 20.0 and np.isnan(m["agl"][1])  # exact, but still out of range
+    assert m["height"][1] == 30.0
+    # the range is the true height's: just inside reads, just beyond does not
+    from aimc.uav.sensors import N_SIGNALS, Sensors
+
+    one = Sensors(p, enabled=False)
+    true = np.zeros(N_SIGNALS)
+    true[S_AGL] = 25.0
+    assert one.measure(true)["agl"] == 25.0
+    true[S_AGL] = math.nextafter(25.0, 26.0)
+    assert math.isnan(one.measure(true)["agl"])
 
 
 def test_sensors_add_configured_noise_and_bias():
@@ -306,6 +352,16 @@ def _load(tmp_path, text):
      r"\[aero\] alpha_stall_deg must lie in \(0, 90\)"),
     ("CLalpha = 5.61", "CLalpha = -5.61", r"\[aero\] CLalpha must lie in \(0, 20\]"),
     ("q_noise = 0.002", "q_noise = 1e300", r"\[sensors\] q_noise must lie in \[0, 10\]"),
+    ("# altimeter_range = 40.0", "altimeter_range = 0",
+     r"\[sensors\] altimeter_range must lie in \(0, 1e4\]; got 0"),
+    ("# altimeter_noise = 0.02", "altimeter_noise = -0.02",
+     r"\[sensors\] altimeter_noise must lie in \[0, 1000\]"),
+    ("# altimeter_bias = 0.0", "altimeter_bias = 2000.0",
+     r"\[sensors\] altimeter_bias must lie in \[-1000, 1000\]"),
+    ("# altimeter_range = 40.0", 'altimeter_range = "40 m"',
+     r"\[sensors\] altimeter_range must be a number"),
+    ("# tail = [-2.4, 0.0, 0.11]", "tail = [0.5, 0.0, 0.11]",
+     r"\[gear\] tail must lie behind the main wheels"),
     ("Rx = 0.25", "Rx = 0.9", r"\[mass\] Rx, Ry, Rz, Ixz, mass, fuselage_length and \[geometry\] "
                               r"span give principal moments .* break the triangle inequality"),
     ("Rz = 0.39", "Rz = 0.05", r"Rx, Ry, Rz.* the largest, 132.4, must not exceed the sum of "
@@ -349,6 +405,37 @@ def test_nonphysical_or_badly_shaped_values_are_refused_naming_the_keys(tmp_path
         _load(tmp_path, text)
 
 
+def test_a_file_without_the_optional_keys_loads_as_before(tmp_path):
+    import tomllib
+
+    from aimc.uav.params import OPTIONAL
+
+    raw = tomllib.loads(SHIPPED)
+    assert not any(k in raw[s] for s, keys in OPTIONAL.items() for k in keys)
+    for section, keys in raw.items():  # every key of the file exactly as written
+        for key, value in keys.items():
+            assert PARAMS[section][key] == value
+            assert type(PARAMS[section][key]) is (list if isinstance(value, list) else float)
+    assert set(PARAMS.defaulted) == {(s, k) for s, keys in OPTIONAL.items() for k in keys}
+    assert PARAMS["sensors"]["altimeter_noise"] == 0.02
+    assert PARAMS["sensors"]["altimeter_bias"] == 0.0
+    assert PARAMS["sensors"]["altimeter_range"] == 40.0
+    # written out, the defaults give the same aircraft
+    text = SHIPPED.replace("# altimeter_noise = 0.02", "altimeter_noise = 0.02").replace(
+        "# altimeter_range = 40.0", "altimeter_range = 40.0")
+    p = _load(tmp_path, text)
+    assert p.values == PARAMS.values and not {k for _, k in p.defaulted} & {"altimeter_noise",
+                                                                            "altimeter_range"}
+    np.testing.assert_array_equal(p.vector(), PARAMS.vector())
+    # the old keys keep their places in the packed vector; the tail comes after the wheels
+    from aimc.uav import params as P
+
+    v = PARAMS.vector()
+    assert (P.P_GEAR, P.P_KMAIN, P.P_STEER, P.N_PARAMS) == (62, 74, 86, 87)
+    np.testing.assert_allclose(v[P.P_GEAR + 9: P.P_GEAR + 12], [-2.4, 0.0, 0.11], rtol=1e-12)
+    assert v[P.P_KMAIN] == 20000.0 and v[P.P_STEER] == math.radians(15.0)
+
+
 def test_badly_shaped_sections_and_paths_are_refused(tmp_path):
     start = SHIPPED.index("[geometry]")
     end = SHIPPED.index("[aero]")
@@ -382,19 +469,25 @@ def test_unusual_but_physical_values_stay_allowed(tmp_path):
 def test_the_shipped_file_states_every_keys_range():
     import re
 
-    from aimc.uav.params import POINT_RANGES, POINTS, RANGES
+    from aimc.uav.params import OPTIONAL, POINT_RANGES, RANGES, WHEELS
 
-    stated = {}
+    stated, optional = {}, {}
     for line in SHIPPED.splitlines():
-        m = re.match(r"^(\w+) = [^#]*#(.*)$", line)
+        m = re.match(r"^(# )?(\w+) = ([^#]*)#(.*)$", line)
         if m:
-            stated[m.group(1)] = m.group(2)
-    assert set(stated) == set(RANGES)  # every scalar key has its comment
+            (optional if m.group(1) else stated)[m.group(2)] = (m.group(3), m.group(4))
+    scalars = {k for keys in OPTIONAL.values() for k in keys if k in RANGES}
+    assert set(stated) == set(RANGES) - scalars  # every scalar key has its comment
+    assert set(optional) == scalars  # the optional ones commented out, with their defaults
     for key, allowed in RANGES.items():
-        assert f"in {allowed}" in stated[key], key
+        assert f"in {allowed}" in {**stated, **optional}[key][1], key
+    for key in scalars:
+        section = next(s for s, keys in OPTIONAL.items() if key in keys)
+        assert float(optional[key][0]) == OPTIONAL[section][key] == PARAMS[section][key]
     for axis, allowed in POINT_RANGES.items():
         assert f"{axis} in {allowed}" in SHIPPED
-    assert all(f"\n{k} = [" in SHIPPED for k in POINTS)
+    assert all(f"\n{k} = [" in SHIPPED for k in WHEELS)
+    assert "\n# tail = [-2.4, 0.0, 0.11]\n" in SHIPPED
     # and the shipped values lie inside them, away from the ends
     for section in PARAMS.values.values():
         for key, value in section.items():
@@ -470,6 +563,14 @@ def test_aircraft_arguments_are_checked():
                                          r"on its struts \(3162 rad/s.*\[gear\] main_stiffness"):
         Aircraft(stiff)
     Aircraft(stiff.with_switches(gear=False))  # no gear, no bounce
+    # on its mains and tail skid the lever arm is longer: a damping that the three wheels
+    # allow at 10 ms is too much once the tail touches
+    damped = PARAMS.with_values(gear={"main_damping": 1e4})
+    with pytest.raises(ValueError, match=r"too long for the landing gear's pitch on its main "
+                                         r"wheels and tail skid .*\[gear\] main_stiffness, "
+                                         r"main_damping, left_main, right_main and tail"):
+        Aircraft(damped)
+    Aircraft(damped, dt=0.002)
     with pytest.raises(ValueError, match=r"dt must lie in \[1e-06, 1.0\]"):
         Aircraft(PARAMS, dt=1e-9)
     with pytest.raises(TypeError, match="params must be an AircraftParams"):

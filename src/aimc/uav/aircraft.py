@@ -10,7 +10,9 @@ quaternion whose norm is not 1 (within 1e-6; a zero one is no attitude, and a fa
 is more likely a mistake, such as Euler angles in its place, than an attitude, so it is refused
 rather than normalised), a speed above :data:`~aimc.uav.dynamics.MAX_SPEED`, a body rate above
 :data:`~aimc.uav.dynamics.MAX_RATE`, the centre of gravity below the runway or above the
-modelled atmosphere, a surface beyond its limit, a throttle outside [0, 1]. ``step`` refuses
+modelled atmosphere, a surface beyond its limit, a throttle outside [0, 1]. The contact points
+(the wheels and the tail) may start below the runway: their springs push them out, as they do
+after a hard touchdown, so only the centre of gravity is held above it. ``step`` refuses
 non-finite commands; finite ones beyond a limit saturate there, as the actuators do. The
 constructor refuses a step too long for the fastest lags and gear modes (:func:`fastest_modes`).
 A state that turns non-finite all the same (an aerodynamic mode too fast for the step, say)
@@ -32,6 +34,7 @@ from .dynamics import (
     N_OBS,
     N_STATE,
     O_AIRSPEED,
+    O_TAIL_HEIGHT,
     O_U_AIR,
     O_V_AIR,
     O_W_AIR,
@@ -228,6 +231,12 @@ class Aircraft:
         return self._obs[:, O_WHEEL_HEIGHT].copy()
 
     @property
+    def tail_height(self) -> np.ndarray:
+        """Height of the tail-strike point (``[gear] tail``) above the runway (m; negative
+        when the skid is pressed into it). Not a wheel: its contact is not weight on wheels."""
+        return self._obs[:, O_TAIL_HEIGHT].copy()
+
+    @property
     def height(self) -> np.ndarray:
         """Height of the centre of gravity above the runway (m)."""
         return -self.X[:, X_PD]
@@ -267,24 +276,32 @@ def fastest_modes(params: AircraftParams) -> list[tuple[float, str]]:
     """The rates |λ| (1/s) of the aircraft's fastest fixed modes, each with the keys it comes
     from: the lag 1/τ of each surface and of the engine, and for the landing gear (when it is
     switched on) the bounce, pitch and roll of the aircraft on its struts, ω + c/m with
-    ω² = Σk/m (heave), Σk x²/Iyy (pitch), Σk y²/Ixx (roll) and c/m the damping's rate alike."""
+    ω² = Σk/m (heave), Σk x²/Iyy (pitch), Σk y²/Ixx (roll) and c/m the damping's rate alike,
+    standing on its three wheels and then on its mains and tail skid (the main gear's spring
+    and damper at ``[gear] tail``)."""
     out = [(1.0 / params["surfaces"][f"{s}_tau"], f"[surfaces] {s}_tau = "
             f"{params['surfaces'][f'{s}_tau']:g} s") for s in ("elevator", "aileron", "rudder")]
     tau = params["propulsion"]["throttle_tau"]
     out.append((1.0 / tau, f"[propulsion] throttle_tau = {tau:g} s"))
     if params.switches["gear"]:
         g = params["gear"]
-        legs = [(np.array(g["nose"]), g["nose_stiffness"], g["nose_damping"]),
-                (np.array(g["left_main"]), g["main_stiffness"], g["main_damping"]),
-                (np.array(g["right_main"]), g["main_stiffness"], g["main_damping"])]
+        mains = [(np.array(g["left_main"]), g["main_stiffness"], g["main_damping"]),
+                 (np.array(g["right_main"]), g["main_stiffness"], g["main_damping"])]
+        stances = {  # the legs on the ground, and the keys they come from
+            "on its struts": ([(np.array(g["nose"]), g["nose_stiffness"], g["nose_damping"]),
+                               *mains], "main_stiffness, main_damping, nose_stiffness, "
+                                        "nose_damping and the wheel positions"),
+            "on its main wheels and tail skid": (
+                [*mains, (np.array(g["tail"]), g["main_stiffness"], g["main_damping"])],
+                "main_stiffness, main_damping, left_main, right_main and tail")}
         modes = {"heave": (params.mass, None), "pitch": (params.inertia[1, 1], 0),
                  "roll": (params.inertia[0, 0], 1)}  # (inertia, axis of the lever arm)
-        for mode, (m, axis) in modes.items():
-            arm2 = [1.0 if axis is None else r[axis] ** 2 for r, _, _ in legs]
-            k = sum(a * kk for a, (_, kk, _) in zip(arm2, legs, strict=True)) / m
-            c = sum(a * cc for a, (_, _, cc) in zip(arm2, legs, strict=True)) / m
-            out.append((math.sqrt(k) + c, f"the landing gear's {mode} on its struts "
-                        f"({math.sqrt(k):.4g} rad/s, damped at {c:.4g} 1/s: [gear] "
-                        f"main_stiffness, main_damping, nose_stiffness, nose_damping and the "
-                        f"wheel positions, with the [mass] section)"))
+        for stance, (legs, keys) in stances.items():
+            for mode, (m, axis) in modes.items():
+                arm2 = [1.0 if axis is None else r[axis] ** 2 for r, _, _ in legs]
+                k = sum(a * kk for a, (_, kk, _) in zip(arm2, legs, strict=True)) / m
+                c = sum(a * cc for a, (_, _, cc) in zip(arm2, legs, strict=True)) / m
+                out.append((math.sqrt(k) + c, f"the landing gear's {mode} {stance} "
+                            f"({math.sqrt(k):.4g} rad/s, damped at {c:.4g} 1/s: [gear] {keys}, "
+                            f"with the [mass] section)"))
     return out

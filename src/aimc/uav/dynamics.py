@@ -23,7 +23,12 @@ Forces and moments, in body axes:
 * the landing gear: at each contact point a spring-damper normal force ``k δ + c δ̇`` (never
   pulling), rolling and braking friction along the wheel's heading (the nose wheel's turned by
   the steering command) and side friction across it, each ``μ F_n v/√(v² + v_s²)`` (Coulomb,
-  smoothed below the slip speed v_s);
+  smoothed below the slip speed v_s); and at the tail-strike point (``[gear] tail``), a skid:
+  the main gear's spring and damper, no steering and no brake, and side friction
+  ``μ_side F_n v/√(|v|² + v_s²)`` against the skid's sliding velocity v in the ground plane,
+  whichever way it slides. The tail's force is added after the wheels' and only while it
+  touches, so a flight that never strikes its tail computes exactly what a model without it
+  would;
 
 with the rigid-body equations ``m(v̇ + ω × v) = F``, ``I ω̇ + ω × Iω = M`` and the quaternion
 kinematics ``q̇ = ½ q ⊗ (0, ω)``. Surfaces follow their commands through a first-order lag with
@@ -116,11 +121,16 @@ N_STATE = 17
 (C_ELEVATOR, C_AILERON, C_RUDDER, C_THROTTLE, C_BRAKE, C_NOSE_STEER) = range(6)
 N_CMD = 6
 #: Columns of :func:`observe_kernel`'s output: airspeed (m/s), weight on wheels (0/1), height of
-#: the lowest wheel above the runway (m), velocity relative to the air in body axes (m/s).
-(O_AIRSPEED, O_WOW, O_WHEEL_HEIGHT, O_U_AIR, O_V_AIR, O_W_AIR) = range(6)
-N_OBS = 6
-#: Contact points of the landing gear in the parameter vector: nose, left main, right main.
-N_GEAR = 3
+#: the lowest wheel above the runway (m), velocity relative to the air in body axes (m/s),
+#: height of the tail-strike point above the runway (m). The wheels are points 0–2 of the gear;
+#: the tail is not a wheel: its contact is neither weight on wheels nor the lowest wheel.
+(O_AIRSPEED, O_WOW, O_WHEEL_HEIGHT, O_U_AIR, O_V_AIR, O_W_AIR, O_TAIL_HEIGHT) = range(7)
+N_OBS = 7
+#: Contact points of the landing gear in the parameter vector: nose, left main, right main
+#: (the wheels, the first :data:`N_WHEELS`), then the tail (index :data:`TAIL`).
+N_GEAR = 4
+N_WHEELS = 3
+TAIL = 3
 #: Below this airspeed (m/s) the aerodynamic angles are not defined and aerodynamics is off.
 MIN_AIRSPEED = 0.5
 #: The fastest speed (m/s) a state or trim may have: the aerodynamics are incompressible, and
@@ -307,19 +317,53 @@ def _wheel(P, C, k, i, rx, ry, rz, depth, R, u, v, w, p, q, r, cx_h, cy_h, steer
 
 
 @njit(cache=True, inline="always")
+def _skid(P, rx, ry, rz, depth, R, u, v, w, p, q, r, slip2):
+    """Force (N) and moment (N m) in body axes of the tail skid at (rx, ry, rz) (m, body axes),
+    ``depth`` > 0 (m) into the runway: the main gear's spring and damper, and side friction
+    against the sliding velocity in the ground plane, ``−μ_side F_n v/√(|v|² + v_s²)``."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    vcx = u + q * rz - r * ry
+    vcy = v + r * rx - p * rz
+    vcz = w + p * ry - q * rx
+    vn = r00 * vcx + r01 * vcy + r02 * vcz
+    ve = r10 * vcx + r11 * vcy + r12 * vcz
+    vd = r20 * vcx + r21 * vcy + r22 * vcz
+    fn = max(0.0, P[P_KMAIN] * depth + P[P_CMAIN] * vd)
+    f = -P[P_MU_SIDE] * fn / math.sqrt(vn * vn + ve * ve + slip2)
+    fnn = f * vn
+    fne = f * ve
+    fnd = -fn
+    gx = r00 * fnn + r10 * fne + r20 * fnd  # Rᵀ F_NED
+    gy = r01 * fnn + r11 * fne + r21 * fnd
+    gz = r02 * fnn + r12 * fne + r22 * fnd
+    return gx, gy, gz, ry * gz - rz * gy, rz * gx - rx * gz, rx * gy - ry * gx
+
+
+@njit(cache=True, inline="always")
 def _gear(P, C, k, pd, R, u, v, w, p, q, r, steer_limit, slip2, fx, fy, fz, mx, my, mz):
     """(fx, fy, fz, mx, my, mz) plus the force and moment of every wheel on the ground
-    (:func:`_wheel`), the centre of gravity at depth pd (m, NED down)."""
+    (:func:`_wheel`), then of the tail skid if it touches (:func:`_skid`), the centre of
+    gravity at depth pd (m, NED down)."""
     r00, _, _, r10, _, _, r20, r21, r22 = R
     hn = math.hypot(r00, r10)
     cx_h, cy_h = (r00 / hn, r10 / hn) if hn > 0.0 else (1.0, 0.0)
-    for i in range(N_GEAR):
+    for i in range(N_WHEELS):
         rx, ry, rz = P[P_GEAR + 3 * i], P[P_GEAR + 3 * i + 1], P[P_GEAR + 3 * i + 2]
         depth = pd + r20 * rx + r21 * ry + r22 * rz
         if depth <= 0.0:
             continue
         gx, gy, gz, lx, ly, lz = _wheel(P, C, k, i, rx, ry, rz, depth, R, u, v, w, p, q, r,
                                         cx_h, cy_h, steer_limit, slip2)
+        fx += gx
+        fy += gy
+        fz += gz
+        mx += lx
+        my += ly
+        mz += lz
+    rx, ry, rz = P[P_GEAR + 3 * TAIL], P[P_GEAR + 3 * TAIL + 1], P[P_GEAR + 3 * TAIL + 2]
+    depth = pd + r20 * rx + r21 * ry + r22 * rz
+    if depth > 0.0:
+        gx, gy, gz, lx, ly, lz = _skid(P, rx, ry, rz, depth, R, u, v, w, p, q, r, slip2)
         fx += gx
         fy += gy
         fz += gz
@@ -523,7 +567,8 @@ class RK4:
 def observe_kernel(X, W, Gust, P, out):
     """Air data and ground contact for every aircraft: out (N, N_OBS) = [airspeed, weight on
     wheels (0/1), height of the lowest wheel above ground (m), u, v, w relative to the air
-    (m/s)], the columns ``O_*``."""
+    (m/s), height of the tail point above ground (m)], the columns ``O_*``. The wheels alone
+    give weight on wheels and the lowest wheel."""
     for k in prange(X.shape[0]):
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm(X[k, X_Q0], X[k, X_Q1], X[k, X_Q2],
                                                           X[k, X_Q3])
@@ -531,16 +576,19 @@ def observe_kernel(X, W, Gust, P, out):
                                   r20, r21, r22, W[k, 0], W[k, 1], W[k, 2], Gust[k, 0],
                                   Gust[k, 1], Gust[k, 2])
         lowest = -1e300
-        for i in range(N_GEAR):
+        for i in range(N_WHEELS):
             depth = (X[k, X_PD] + r20 * P[P_GEAR + 3 * i] + r21 * P[P_GEAR + 3 * i + 1]
                      + r22 * P[P_GEAR + 3 * i + 2])
             lowest = max(lowest, depth)
+        tail = (X[k, X_PD] + r20 * P[P_GEAR + 3 * TAIL] + r21 * P[P_GEAR + 3 * TAIL + 1]
+                + r22 * P[P_GEAR + 3 * TAIL + 2])
         out[k, O_AIRSPEED] = math.sqrt(ur * ur + vr * vr + wr * wr)
         out[k, O_WOW] = 1.0 if lowest > 0.0 else 0.0
         out[k, O_WHEEL_HEIGHT] = -lowest
         out[k, O_U_AIR] = ur
         out[k, O_V_AIR] = vr
         out[k, O_W_AIR] = wr
+        out[k, O_TAIL_HEIGHT] = -tail
 
 
 def euler_to_quaternion(phi, theta, psi) -> np.ndarray:

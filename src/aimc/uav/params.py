@@ -23,7 +23,26 @@ derived from several keys name all of them:
   ``[aero] stall_sharpness, alpha_stall_deg``;
 * the nose wheel is ahead of the centre of gravity, the left main wheel on the left (y < 0),
   the right one on the right, and the centre of gravity above the triangle of the three
-  wheels (the aircraft stands on its gear) — ``[gear] nose, left_main, right_main``.
+  wheels (the aircraft stands on its gear) — ``[gear] nose, left_main, right_main``;
+* the tail point is behind the main wheels (x below both of theirs) — ``[gear] tail`` (and,
+  when it takes its default, ``[mass] fuselage_length`` and ``[gear] left_main, right_main``).
+
+Most keys are required; the few of :data:`OPTIONAL` may be left out and then take their
+defaults, so that files written before those keys existed load with the same values as before:
+
+* ``[gear] tail`` (m, body axes, like the wheels): the tail-strike point, where the tail skid or
+  the aft fuselage's lower line meets the runway when the nose is raised too far. Default
+  ``[-0.6 L, 0, 0.2 z_main]`` with L the ``[mass] fuselage_length`` and z_main the mean z of the
+  two main wheels: the aft end of a fuselage whose centre of gravity sits at 40 % of its length
+  from the nose, its lower line a fifth of the main gear's height below the centre of gravity
+  (``[-2.4, 0, 0.11]`` for the shipped aircraft);
+* ``[sensors] altimeter_noise`` (m, default 0.02), ``altimeter_bias`` (m, default 0) and
+  ``altimeter_range`` (m, default 40): the radar or laser altimeter of
+  :mod:`~aimc.uav.sensors`.
+
+After loading every optional key is present in :attr:`AircraftParams.values`. A key left to
+its default stays a default in :meth:`AircraftParams.with_values`: the tail follows the fuselage
+length and the main wheels it is derived from, unless it is given.
 """
 
 from __future__ import annotations
@@ -82,8 +101,32 @@ _SCHEMA = {
     "sensors": tuple(f"{s}_{k}" for s in ("q", "attitude", "airspeed", "ground_speed",
                                           "height", "position") for k in ("noise", "bias")),
 }
-#: The gear's contact points: three numbers (x, y, z) in m, body axes from the centre of gravity.
-POINTS = ("nose", "left_main", "right_main")
+
+
+def _default_tail(values: dict) -> list[float]:
+    """The tail point a file without ``[gear] tail`` gets: ``[-0.6 L, 0, 0.2 z_main]`` (m), L the
+    fuselage length and z_main the mean z of the main wheels (the c.g. at 40 % of the fuselage
+    from the nose, the fuselage's lower line a fifth of the main gear's height below it)."""
+    gear = values["gear"]
+    z_main = 0.5 * (gear["left_main"][2] + gear["right_main"][2])
+    return [-0.6 * values["mass"]["fuselage_length"], 0.0, 0.2 * z_main]
+
+
+#: The optional keys, ``{section: {key: default}}``: a key a file leaves out takes its default,
+#: a number, or for ``[gear] tail`` the rule :func:`_default_tail` applied to the other values
+#: (``[-0.6 × [mass] fuselage_length, 0, 0.2 × mean z of [gear] left_main, right_main]``).
+#: Required keys are those of the schema; every other key is unknown and refused.
+OPTIONAL = {
+    "gear": {"tail": _default_tail},
+    "sensors": {"altimeter_noise": 0.02, "altimeter_bias": 0.0, "altimeter_range": 40.0},
+}
+#: The rule of the tail's default, as the messages and the docs state it.
+TAIL_DEFAULT = ("[-0.6 × [mass] fuselage_length, 0, 0.2 × mean z of [gear] left_main, "
+                "right_main]")
+#: The wheels: three numbers (x, y, z) in m each, body axes from the centre of gravity.
+WHEELS = ("nose", "left_main", "right_main")
+#: The gear's contact points: the wheels and the tail-strike point.
+POINTS = (*WHEELS, "tail")
 #: Allowed range of each coordinate of a contact point (z > 0: below the centre of gravity).
 POINT_RANGES = {"x": Range("[-100, 100]"), "y": Range("[-100, 100]"),
                 "z": Range("(0, 20]")}
@@ -122,6 +165,9 @@ def _ranges() -> dict[str, Range]:
               "height": "1000", "position": "1e4"}  # rad/s, rad, m/s, m/s, m, m
     for s, b in bounds.items():
         r.update({f"{s}_noise": f"[0, {b}]", f"{s}_bias": f"[-{b}, {b}]"})
+    # the altimeter (optional keys): m, m, m
+    r.update({"altimeter_noise": "[0, 1000]", "altimeter_bias": "[-1000, 1000]",
+              "altimeter_range": "(0, 1e4]"})
     return {k: Range(v) for k, v in r.items()}
 
 
@@ -142,11 +188,11 @@ P_IINV = 8  # 9 entries, row-major inverse inertia
 P_LIM = 53  # elevator, aileron, rudder limits (3), then rates (3), then lags (3)
 P_RATE = 56
 P_TAU = 59
-P_GEAR = 62  # nose, left main, right main positions (9)
-(P_KMAIN, P_CMAIN, P_KNOSE, P_CNOSE, P_MU_ROLL, P_MU_BRAKE, P_MU_SIDE, P_SLIP) = range(71, 79)
-(P_GRAVITY, P_AERO_ON, P_THRUST_ON, P_GEAR_ON) = range(79, 83)
-P_STEER = 83
-N_PARAMS = 84
+P_GEAR = 62  # nose, left main, right main, tail positions (12)
+(P_KMAIN, P_CMAIN, P_KNOSE, P_CNOSE, P_MU_ROLL, P_MU_BRAKE, P_MU_SIDE, P_SLIP) = range(74, 82)
+(P_GRAVITY, P_AERO_ON, P_THRUST_ON, P_GEAR_ON) = range(82, 86)
+P_STEER = 86
+N_PARAMS = 87
 
 
 @dataclass(frozen=True)
@@ -161,6 +207,10 @@ class AircraftParams:
         Inertia tensor about the centre of gravity in body axes (kg m²).
     source : str
         Where the values came from.
+    switches : dict
+        Which parts of the model are on (:meth:`with_switches`).
+    defaulted : frozenset of (section, key)
+        The optional keys (:data:`OPTIONAL`) that took their defaults.
     """
 
     values: dict
@@ -168,6 +218,7 @@ class AircraftParams:
     source: str = ""
     switches: dict = field(default_factory=lambda: {"gravity": True, "aero": True,
                                                     "thrust": True, "gear": True})
+    defaulted: frozenset = frozenset()
 
     def __getitem__(self, section: str) -> dict:
         return self.values[section]
@@ -188,11 +239,14 @@ class AircraftParams:
         unknown = set(switches) - set(self.switches)
         if unknown:
             raise ValueError(f"unknown switches {sorted(unknown)}; use {sorted(self.switches)}")
-        return AircraftParams(self.values, self.inertia, self.source, {**self.switches, **switches})
+        return _replace_switches(self, {**self.switches, **switches})
 
     def with_values(self, **sections: dict) -> AircraftParams:
         """A checked copy with some values changed, e.g.
-        ``params.with_values(aero={"Cmde": -0.5, "CLde": 0.065})`` for a weaker elevator."""
+        ``params.with_values(aero={"Cmde": -0.5, "CLde": 0.065})`` for a weaker elevator.
+
+        An optional key that took its default and is not given here takes it again from the
+        changed values (the tail follows the fuselage length and the main wheels)."""
         values = {sec: dict(keys) for sec, keys in self.values.items()}
         changed = []
         for section, changes in sections.items():
@@ -205,9 +259,11 @@ class AircraftParams:
                 if key not in values[section]:
                     raise ValueError(f"unknown key [{section}] {key}")
                 values[section][key] = _check(section, key, value)
-                changed.append(f"{section}.{key}")
-        source = f"{self.source} with {', '.join(changed)}" if changed else self.source
-        return _replace_switches(_build(values, source), self.switches)
+                changed.append((section, key))
+        names = ", ".join(f"{section}.{key}" for section, key in changed)
+        source = f"{self.source} with {names}" if changed else self.source
+        defaulted = self.defaulted - set(changed)  # given here: no longer a default
+        return _replace_switches(_build(values, source, defaulted), self.switches)
 
     def vector(self) -> np.ndarray:
         """The packed parameter vector for the compiled dynamics."""
@@ -231,7 +287,7 @@ class AircraftParams:
             v[P_RATE + i] = math.radians(s[f"{name}_rate_deg_s"])
             v[P_TAU + i] = s[f"{name}_tau"]
         gear = self.values["gear"]
-        for i, name in enumerate(("nose", "left_main", "right_main")):
+        for i, name in enumerate(POINTS):
             v[P_GEAR + 3 * i: P_GEAR + 3 * i + 3] = gear[name]
         v[P_KMAIN], v[P_CMAIN] = gear["main_stiffness"], gear["main_damping"]
         v[P_KNOSE], v[P_CNOSE] = gear["nose_stiffness"], gear["nose_damping"]
@@ -245,7 +301,8 @@ class AircraftParams:
 
 
 def _replace_switches(params: AircraftParams, switches: dict) -> AircraftParams:
-    return AircraftParams(params.values, params.inertia, params.source, dict(switches))
+    return AircraftParams(params.values, params.inertia, params.source, dict(switches),
+                          params.defaulted)
 
 
 def _show(value) -> str:
@@ -322,10 +379,10 @@ def load_params(path: str | Path | None = None) -> AircraftParams:
     ------
     ValueError
         For a file that is missing, a directory or not TOML; a missing or unknown section or
-        key; a value of the wrong type or shape or outside its range (:data:`RANGES`); or
-        values that together are not physical (the checks of the module docstring). The
-        message names ``[section] key`` (every key a derived value comes from) and what is
-        allowed.
+        key (the keys of :data:`OPTIONAL` may be missing: they take their defaults); a value
+        of the wrong type or shape or outside its range (:data:`RANGES`); or values that
+        together are not physical (the checks of the module docstring). The message names
+        ``[section] key`` (every key a derived value comes from) and what is allowed.
     TypeError
         If ``path`` is not a file name.
     """
@@ -338,7 +395,7 @@ def load_params(path: str | Path | None = None) -> AircraftParams:
         if section not in _SCHEMA:
             raise ValueError(f"unknown section [{section}] in {source}; expected "
                              f"{', '.join(_SCHEMA)}")
-    values = {}
+    values, defaulted = {}, set()
     for section, keys in _SCHEMA.items():
         if section not in raw:
             raise ValueError(f"missing section [{section}] in {source}")
@@ -346,14 +403,21 @@ def load_params(path: str | Path | None = None) -> AircraftParams:
         if not isinstance(got, dict):
             raise ValueError(f"[{section}] in {source} must be a table of keys "
                              f"({', '.join(keys)}); got {section} = {_show(got)}")
+        optional = OPTIONAL.get(section, {})
         for key in got:
-            if key not in keys:
+            if key not in keys and key not in optional:
                 raise ValueError(f"unknown key [{section}] {key} in {source}")
         for key in keys:
             if key not in got:
                 raise ValueError(f"missing key [{section}] {key} in {source}")
         values[section] = {key: _check(section, key, got[key]) for key in keys}
-    return _build(values, source)
+        for key in optional:  # after the required keys, in the order of OPTIONAL
+            if key in got:
+                values[section][key] = _check(section, key, got[key])
+            else:
+                values[section][key] = None  # its place; _build writes the default
+                defaulted.add((section, key))
+    return _build(values, source, frozenset(defaulted))
 
 
 def _inertia(values: dict) -> np.ndarray:
@@ -386,7 +450,7 @@ def _inertia(values: dict) -> np.ndarray:
     return inertia
 
 
-def _check_derived(values: dict) -> None:
+def _check_derived(values: dict, defaulted: frozenset) -> None:
     """The checks of values derived from several keys (see the module docstring)."""
     g, a, gear = values["geometry"], values["aero"], values["gear"]
     ar = g["span"] ** 2 / g["wing_area"]
@@ -403,7 +467,7 @@ def _check_derived(values: dict) -> None:
         raise ValueError(f"[aero] stall_sharpness × alpha_stall_deg (in rad) = {exponent:.4g} "
                          f"must be at most {STALL_EXPONENT_MAX:g} (the stall blend's "
                          f"exponential stays finite)")
-    nose, left, right = (np.array(gear[k]) for k in POINTS)
+    nose, left, right = (np.array(gear[k]) for k in WHEELS)
     if nose[0] <= 0:
         raise ValueError(f"[gear] nose must be ahead of the centre of gravity (x > 0); got "
                          f"{gear['nose']!r}")
@@ -417,13 +481,40 @@ def _check_derived(values: dict) -> None:
                              f"(x = y = 0) must lie inside the triangle of the three wheels "
                              f"seen from above, or the aircraft tips over; got "
                              f"{gear['nose']!r}, {gear['left_main']!r}, {gear['right_main']!r}")
+    behind = min(left[0], right[0])
+    if not gear["tail"][0] < behind:
+        raise ValueError(f"[gear] tail must lie behind the main wheels (x below "
+                         f"{behind:g} m, the smaller x of [gear] left_main and right_main); "
+                         f"got [{', '.join(f'{x:g}' for x in gear['tail'])}]"
+                         f"{_default_note(defaulted)}")
 
 
-def _build(values: dict, source: str) -> AircraftParams:
-    """Checked values → AircraftParams, with the inertia tensor from the radii of gyration."""
+def _default_note(defaulted: frozenset) -> str:
+    """What a message about the tail adds when the tail took its default."""
+    if ("gear", "tail") not in defaulted:
+        return ""
+    return (f" ([gear] tail is not given, and its default {TAIL_DEFAULT} gives this point; "
+            f"give [gear] tail)")
+
+
+def _fill_defaults(values: dict, defaulted: frozenset) -> None:
+    """The optional keys of ``defaulted`` set to their defaults (:data:`OPTIONAL`), checked."""
+    for section, key in sorted(defaulted):
+        default = OPTIONAL[section][key]
+        value = default(values) if callable(default) else default
+        try:
+            values[section][key] = _check(section, key, value)
+        except ValueError as exc:  # the tail's default, from values that do not suit it
+            raise ValueError(f"{exc}{_default_note(defaulted)}") from None
+
+
+def _build(values: dict, source: str, defaulted: frozenset = frozenset()) -> AircraftParams:
+    """Checked values → AircraftParams: the optional keys of ``defaulted`` set to their
+    defaults, the inertia tensor from the radii of gyration, the derived checks done."""
+    _fill_defaults(values, defaulted)
     inertia = _inertia(values)
-    _check_derived(values)
-    return AircraftParams(values=values, inertia=inertia, source=source)
+    _check_derived(values, defaulted)
+    return AircraftParams(values=values, inertia=inertia, source=source, defaulted=defaulted)
 
 
 def as_params(params) -> AircraftParams:

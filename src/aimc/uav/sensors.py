@@ -3,10 +3,15 @@
 Signals: pitch rate ``q`` (rad/s), attitude ``phi``, ``theta``, ``psi`` (rad), ``airspeed`` and
 ``ground_speed`` (horizontal, m/s), ``height`` of the centre of gravity above the runway (m),
 ``north``/``east`` position (m), the ground velocity ``vn``/``ve``/``vd`` (m/s, with the
-ground-speed noise) and the roll and yaw rates ``p``/``r`` (rad/s, with the pitch-rate gyro's
-noise). The noise levels and biases are the ``[sensors]`` section of the
-parameter file; the noise uses the same counter-based generator as the turbulence, on its own
-stream, so runs are reproducible member by member.
+ground-speed noise), the roll and yaw rates ``p``/``r`` (rad/s, with the pitch-rate gyro's
+noise) and ``agl``, the height of the centre of gravity above the runway (m; on flat ground the
+true value equals ``height``) as a radar or laser altimeter measures it: with its own noise and
+bias (``[sensors] altimeter_noise``, ``altimeter_bias``) and ``nan`` — no reading — while the
+true height exceeds ``altimeter_range``. The noise levels and biases are the ``[sensors]``
+section of the parameter file; the noise uses the same counter-based generator as the
+turbulence, on its own stream, so runs are reproducible member by member. The altimeter draws
+from a stream of its own, one deviate per sample, so the other signals draw exactly what they
+drew before it existed.
 """
 
 from __future__ import annotations
@@ -22,12 +27,13 @@ from .params import AircraftParams
 from .wind import check_seed, normal
 
 SIGNALS = ("q", "phi", "theta", "psi", "airspeed", "ground_speed", "height", "north", "east",
-           "vn", "ve", "vd", "p", "r")
+           "vn", "ve", "vd", "p", "r", "agl")
 _KEY = {"q": "q", "phi": "attitude", "theta": "attitude", "psi": "attitude",
         "airspeed": "airspeed", "ground_speed": "ground_speed", "height": "height",
         "north": "position", "east": "position", "vn": "ground_speed", "ve": "ground_speed",
-        "vd": "ground_speed", "p": "q", "r": "q"}
+        "vd": "ground_speed", "p": "q", "r": "q", "agl": "altimeter"}
 _STREAM = uint64(0x5EED5)
+_ALTIMETER_STREAM = uint64(0xA17_0000_0000_0000)
 #: Column of each signal in :data:`SIGNALS` (and in :func:`true_signals`' output).
 S_Q = SIGNALS.index("q")
 S_PHI = SIGNALS.index("phi")
@@ -43,7 +49,10 @@ S_VE = SIGNALS.index("ve")
 S_VD = SIGNALS.index("vd")
 S_P = SIGNALS.index("p")
 S_R = SIGNALS.index("r")
+S_AGL = SIGNALS.index("agl")
 N_SIGNALS = len(SIGNALS)
+#: The signals that draw their noise on the first stream (all but the altimeter).
+_N_FIRST = S_AGL
 
 
 @njit(cache=True)
@@ -73,13 +82,18 @@ def true_signals(X, airspeed, out):
         out[k, S_VD] = vd
         out[k, S_P] = X[k, X_P]
         out[k, S_R] = X[k, X_R]
+        out[k, S_AGL] = -X[k, X_PD]
 
 
 @njit(cache=True)
 def _noise(seeds, step, n_signals, out):
+    """Standard normal deviates out (N, len(SIGNALS)) of sample ``step``: the first
+    ``n_signals`` columns deviate ``n_signals step + j`` of the first stream, the altimeter
+    deviate ``step`` of its own."""
     for k in range(seeds.shape[0]):
         for j in range(n_signals):
             out[k, j] = normal(seeds[k] ^ _STREAM, n_signals * step + j)
+        out[k, S_AGL] = normal(seeds[k] ^ _ALTIMETER_STREAM, step)
 
 
 class Sensors:
@@ -92,7 +106,9 @@ class Sensors:
     seed : int, default 0
         Member i draws its noise with seed ``seed + i``.
     enabled : bool, default True
-        False: exact measurements (no noise, no bias).
+        False: exact measurements (no noise, no bias). The altimeter still has its range and
+        reads ``nan`` above it: a range is what the instrument can measure, not an error of
+        its measurement.
     batch : int or None, default None
         Number of members. ``None``: one member with unbatched shapes — :meth:`measure` takes
         the true signals as (len(SIGNALS),) and returns floats; an int N: (N, len(SIGNALS)) in,
@@ -105,6 +121,8 @@ class Sensors:
         s = params["sensors"]
         self.noise = np.array([s[f"{_KEY[n]}_noise"] for n in SIGNALS]) * float(enabled)
         self.bias = np.array([s[f"{_KEY[n]}_bias"] for n in SIGNALS]) * float(enabled)
+        #: The altimeter's range (m): above it ``agl`` is nan.
+        self.altimeter_range = float(s["altimeter_range"])
         self.batch = _checks.batch("batch", batch)
         n = 1 if self.batch is None else self.batch
         self.seed = check_seed(seed, n)
@@ -119,7 +137,8 @@ class Sensors:
 
     def measure(self, true: np.ndarray) -> dict[str, np.ndarray]:
         """One sample of every signal from the true values (:func:`true_signals`): a dict from
-        the names of :data:`SIGNALS` to (N,) arrays (floats when ``batch`` is None)."""
+        the names of :data:`SIGNALS` to (N,) arrays (floats when ``batch`` is None); ``agl`` is
+        nan where the true one exceeds the altimeter's range."""
         shape = (N_SIGNALS,) if self.batch is None else (self.batch, N_SIGNALS)
         if np.shape(true) != shape:
             raise ValueError(f"true must have shape {shape}; got {np.shape(true)}")
@@ -132,10 +151,11 @@ class Sensors:
         signals (each (N,) array of the dict is contiguous)."""
         values = true
         if self._noisy:
-            _noise(self._seeds, self._step, N_SIGNALS, self._buf)
+            _noise(self._seeds, self._step, _N_FIRST, self._buf)
             values = values + (self._buf[0] if self.batch is None else self._buf) * self.noise
         self._step += 1
         values = values + self.bias
+        values[..., S_AGL][true[..., S_AGL] > self.altimeter_range] = np.nan
         if self.batch is None:
             return {name: float(values[j]) for j, name in enumerate(SIGNALS)}
         rows = np.ascontiguousarray(values.T)
