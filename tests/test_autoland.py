@@ -24,7 +24,7 @@ def design():
 @pytest.fixture(scope="module")
 def landings(design):
     """Table 3: IMC and AIMC in the three winds, the same seed."""
-    return {(c, w): fly(c, wind, design=design, seed=0)
+    return {(c, w): fly(c, wind, design=design, seed=0, flare=False)
             for w, wind in WINDS.items() for c in ("imc", "aimc")}
 
 
@@ -143,7 +143,7 @@ def test_autopilot_has_its_batch_from_construction(slow_design):
 
 def test_landing_on_a_40_m_s_track():
     # no design given: fly designs for its track (a 45 m/s design would be refused)
-    m = fly("aimc", track=SLOW, record=False).metrics[0]
+    m = fly("aimc", track=SLOW, record=False, flare=False).metrics[0]
     assert m["touched_down"] and m["stopped"] and not m["bounced"]
     assert abs(m["x"]) <= 5.0 and abs(m["y"]) <= 1.0  # at the aim point
     assert m["ground_speed"] == pytest.approx(40.0, abs=0.5)
@@ -240,8 +240,8 @@ def test_aimc_identifies_a_weak_elevator_that_makes_fixed_imc_miss(design):
     # the design is for the healthy aircraft; the aircraft flies with 60 % elevator
     a = PARAMS["aero"]
     weak = PARAMS.with_values(aero={k: 0.6 * a[k] for k in ("Cmde", "CLde", "CDde")})
-    imc = fly("imc", params=weak, design=design, record=False).metrics[0]
-    aimc = fly("aimc", params=weak, design=design, record=False).metrics[0]
+    imc = fly("imc", params=weak, design=design, record=False, flare=False).metrics[0]
+    aimc = fly("aimc", params=weak, design=design, record=False, flare=False).metrics[0]
     assert imc["bounced"] or imc["sink_rate"] > 1.0 or abs(imc["x"]) > 10.0
     assert abs(aimc["x"]) <= 5.0 and aimc["sink_rate"] <= 0.6 and not aimc["bounced"]
     truth = _true_gain(weak, 45.0, 1.0 / design.lam_q)
@@ -290,40 +290,38 @@ def test_fly_rejects_bad_arguments(design):
 
 
 def test_pid_baseline_lands_too(design):
-    m = fly("pid", design=design, record=False).metrics[0]
+    m = fly("pid", design=design, record=False, flare=False).metrics[0]
     assert m["touched_down"] and not m["bounced"]
     assert abs(m["x"]) <= 5.0 and 0.0 < m["sink_rate"] <= 0.6 and 0.0 <= m["pitch_deg"] <= 6.0
     assert "model_gain" not in m
 
 
 def test_turbulence_monte_carlo_rows(design):
-    from aimc.experiments import table3
+    from aimc.experiments import flare_study
 
-    rows, points = table3.monte_carlo(n=2, turbulence="light", seed=5)
-    assert [r["method"] for r in rows[:3]] == ["IMC", "AIMC", "AIMC without MRAC"]
-    assert len(rows) == 9 and all(r["touched_down"] == 2 for r in rows)
+    rows, points = flare_study.monte_carlo(n=2, turbulence="light", seed=5, design=design)
+    assert [(r["wind"], r["controller"], r["flare"]) for r in rows[:6]] == [
+        ("calm", c, f) for c in ("IMC", "AIMC", "PID") for f in (False, True)]
+    assert len(rows) == 18 and all(r["touched down"] == 2 for r in rows)
     for r in rows:
-        adaptive = r["method"].startswith("AIMC")
-        assert np.isfinite(r["model gain at 1/λ"]) == adaptive
-        assert np.isfinite(r["λ at touchdown (s)"]) == adaptive
         # touching down, not hard (6 ft/s, 14 CFR 25.473)
         assert 0.0 < r["mean sink (m/s)"] and r["max sink (m/s)"] < 1.83
-    assert set(points) == {(c, w) for c in ("imc", "aimc") for w in WINDS}
-    # a cell per variant recomputed from its own landings, the same seeds
-    cells = {(r["method"], r["wind"]): r for r in rows}
-    for label, ctrl, options, wind in (("IMC", "imc", None, "calm"),
-                                       ("AIMC", "aimc", None, "windward"),
-                                       ("AIMC without MRAC", "aimc", {"mrac": False},
-                                        "headwind")):
+    assert set(points) == {(c, w, f) for c in ("imc", "aimc", "pid") for w in WINDS
+                           for f in (False, True)}
+    # a cell recomputed from its own landings, the same seeds
+    cells = {(r["controller"], r["wind"], r["flare"]): r for r in rows}
+    for ctrl, wind, flare in (("imc", "calm", False), ("aimc", "windward", True),
+                              ("pid", "headwind", True)):
         ms = fly(ctrl, WINDS[wind], "light", seed=5, batch=2, design=design, record=False,
-                 aimc_options=options).metrics
+                 flare=flare).metrics
         sink = [m["sink_rate"] for m in ms]
-        r = cells[label, wind]
+        r = cells[ctrl.upper(), wind, flare]
         assert r["mean sink (m/s)"] == pytest.approx(np.mean(sink), rel=1e-12)
         assert r["max sink (m/s)"] == pytest.approx(max(sink), rel=1e-12)
         assert r["bounced %"] == pytest.approx(50.0 * sum(m["bounced"] for m in ms))
-        assert r["mean abs x (m)"] == pytest.approx(np.mean([abs(m["x"]) for m in ms]),
-                                                    rel=1e-12)
+        assert r["p95 |x| (m)"] == pytest.approx(
+            np.percentile([abs(m["x"]) for m in ms], 95), rel=1e-12)
+        np.testing.assert_array_equal(points[ctrl, wind, flare][1], sink)
 
 
 def test_elevator_scaling_changes_only_the_surface_derivatives():

@@ -48,11 +48,16 @@ def landing_result(controller="aimc", wind=(0.0, 0.0, 0.0), touched=True, stoppe
     if touched:
         m = {"touched_down": True, "x": -1.5, "y": 0.02, "sink_rate": 0.46, "airspeed": 44.9,
              "ground_speed": 44.9, "pitch_deg": 2.4, "bank_deg": 0.1, "time": 79.0,
-             "bounced": False, "stopped": stopped, "rollout_distance": 335.0 if stopped else nan,
+             "heading_deg": 0.0, "drift_velocity": 0.0, "crab_deg": 0.0, "on_runway": True,
+             "flare_height": 1.0, "bounced": False, "stopped": stopped,
+             "rollout_distance": 335.0 if stopped else nan, "stopped_on_runway": stopped,
+             "max_wheel_offset": 0.9, "wing_strike": False, "tipped_over": False,
              "q_rms_error": 0.01}
     else:
-        m = {"touched_down": False, "time": nan, "bounced": False, "rollout_distance": nan,
-             "stopped": False, "q_rms_error": 0.01}
+        m = {"touched_down": False, "time": nan, "bounced": False, "on_runway": False,
+             "rollout_distance": nan, "stopped": False, "stopped_on_runway": False,
+             "max_wheel_offset": nan, "wing_strike": False, "tipped_over": False,
+             "flare_height": nan, "q_rms_error": 0.01}
     t = np.arange(1, 101) * 0.02
     series = {k: np.zeros((100, 1)) for k in ("height", "airspeed", "sink_rate", "pitch")}
     return LandingResult(metrics=[m], t=t, series=series, controller=controller,

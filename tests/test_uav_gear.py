@@ -249,7 +249,8 @@ def test_a_nose_high_drop_lands_on_the_tail_skid_first():
 def test_a_landing_without_a_tail_strike_is_unchanged():
     from aimc.autoland import design_autopilot, fly
 
-    m = fly("aimc", (0.0, 0.0, 0.0), design=design_autopilot(), seed=0, record=False).metrics[0]
+    m = fly("aimc", (0.0, 0.0, 0.0), design=design_autopilot(), seed=0, record=False,
+            flare=False).metrics[0]
     # Table 3's AIMC landing in calm air, as flown before the tail and the altimeter existed
     assert m["x"] == pytest.approx(-1.590210, abs=1e-6)
     assert m["sink_rate"] == pytest.approx(0.462960, abs=1e-6)

@@ -362,6 +362,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"turbulence and sensor-noise seed, {seed_help} (default 0)")
     la.add_argument("--out", type=out_dir, metavar="DIR",
                     help="directory for a figure of the landing (default: no figure)")
+    fl = la.add_mutually_exclusive_group()
+    fl.add_argument("--flare", dest="flare", action="store_true", default=True,
+                    help="flare before touchdown (the default)")
+    fl.add_argument("--no-flare", dest="flare", action="store_false",
+                    help="fly Table 2's track exactly, as the paper (no flare)")
     la.add_argument("--json", action="store_true", help="print the touchdown metrics as JSON")
     la.set_defaults(func=cmd_landing)
 
@@ -506,10 +511,10 @@ def cmd_aircraft(args) -> int:
 def cmd_landing(args) -> int:
     from .autoland import fly
 
-    res = fly(args.controller, args.wind, args.turbulence, seed=args.seed)
+    res = fly(args.controller, args.wind, args.turbulence, seed=args.seed, flare=args.flare)
     m = res.metrics[0]
     out = {"controller": args.controller, "wind": list(res.wind), "turbulence": args.turbulence,
-           "seed": args.seed, **m}
+           "seed": args.seed, "flare": args.flare, **m}
     failure = None
     if args.out:
         try:
@@ -526,12 +531,16 @@ def cmd_landing(args) -> int:
         print(f"no touchdown within {ended}: the aircraft was still in the air when the run "
               f"ended{where}")
     else:
+        flared = (f"flare from {m['flare_height']:.2f} m; " if m['flare_height'] == m['flare_height']
+                  else "")
         rollout = (f"roll-out {m['rollout_distance']:.0f} m" if m.get("stopped", True)
                    else f"roll-out not finished: still rolling when the run ended at {ended}")
         print(f"touchdown at t = {m['time']:.2f} s: x = {m['x']:.2f} m, y = {m['y']:.2f} m from "
               f"the aim point, sink {m['sink_rate']:.2f} m/s, airspeed {m['airspeed']:.1f} m/s, "
               f"ground speed {m['ground_speed']:.1f} m/s, pitch {m['pitch_deg']:.2f}°, bank "
-              f"{m['bank_deg']:.2f}°; bounced: {m['bounced']}; {rollout}")
+              f"{m['bank_deg']:.2f}°, crab {m['crab_deg']:.1f}°, drift "
+              f"{m['drift_velocity']:.2f} m/s; {flared}bounced: {m['bounced']}; "
+              f"{'on the runway' if m['on_runway'] else 'OFF THE RUNWAY'}; {rollout}")
     if "figure" in out and not args.json:
         print(f"wrote {out['figure']}")
     if failure:
@@ -646,16 +655,18 @@ def _study_table3(args) -> _Section:
 
 
 def _study_monte_carlo(args) -> _Section:
-    from .experiments import table3
+    from .experiments import flare_study
 
     n = args.landings
-    rows, points = table3.monte_carlo(n=n, turbulence="light")
-    return _Section(f"## Table 3 in light turbulence: {n} landings per cell, the same seeds for "
-                    "every controller (AIMC also without its MRAC compensation)\n\n"
-                    + markdown_table(rows, digits=3),
-                    lambda out: [table3.scatter_figure(
-                        points, out / "landing" / "touchdown_scatter.png")],
-                    csv_rows=rows)
+    rows, points = flare_study.monte_carlo(n=n, turbulence="light")
+
+    def figures(out: Path) -> list:
+        return [flare_study.scatter_figure(points, out / "landing" / "touchdown_scatter.png"),
+                flare_study.figure(out / "landing" / "flare.png")]
+
+    return _Section(f"## Light turbulence: {n} landings per cell, IMC, AIMC and PID with and "
+                    "without the flare, the same seeds in every cell\n\n"
+                    + markdown_table(rows, digits=3), figures, csv_rows=rows)
 
 
 def _study_elevator(args) -> _Section:

@@ -7,6 +7,17 @@ Longitudinal, in the air::
     q_cmd, q ─[IMC | AIMC | PID]→ u,   δe = δe_ff − u          (Gm = −q/δe, eq. 35)
     track ground speed − ground speed ─PI→ δT = δT_ff + …
 
+With the flare (``flare=True``, :mod:`aimc.autoland.flare`) the glide path is moved back by the
+flare's distance and, on the shallow segment below the flare height, the height loop gives way
+to the sink-rate loop::
+
+    −s_cmd(t) − ḣ ─PI→ θ_cmd          s_cmd from the sink at the flare's start to s_td
+    throttle: from its value at the flare's start to idle over ``throttle_time``
+
+The wheels' height comes from the altimeter (``agl``) while it has a reading, else from the
+height sensor; the switch is bumpless (the sink-rate PI tracks the pitch command until the flare
+starts).
+
 Lateral, in the air: cross-track error ─P→ course command; course error ─PI→ bank command;
 bank error ─PID→ aileron; rudder: yaw damper on washed-out yaw rate.
 
@@ -48,9 +59,10 @@ from ..uav.dynamics import (
     C_THROTTLE,
     N_CMD,
 )
+from ..uav.gear import pitch_limits
 from ..uav.params import AircraftParams
-from ..uav.trim import trim
-from .loop_design import AutopilotDesign, landing_condition
+from ..uav.trim import stall_speed, trim
+from .loop_design import ROLL_WN, AutopilotDesign, landing_condition
 from .track import StandardTrack
 
 INNER = ("imc", "aimc", "pid")
@@ -64,6 +76,9 @@ INNER = ("imc", "aimc", "pid")
 PREFILTER = (1.0, 25.0)
 Q_MAX = math.radians(20.0)  # pitch-rate command limit (rad/s)
 THETA_LIMITS = (math.radians(-10.0), math.radians(12.0))
+#: In the flare the pitch command stays between the nose-wheel-first attitude and the
+#: tail-strike attitude less this margin (:func:`~aimc.uav.gear.pitch_limits`).
+TAIL_MARGIN = math.radians(2.0)
 BANK_MAX = math.radians(20.0)
 COURSE_MAX = math.radians(30.0)
 WASHOUT = 1.0  # s, yaw-damper washout
@@ -72,6 +87,8 @@ THETA_GROUND = math.radians(-1.0)  # pitch command on the ground: nose wheel pre
 BRAKE_DELAY = 1.0  # s
 ELEVATOR_RELEASE = 0.5  # s after the derotation
 NOSE_STEER_GAIN = 1.0  # nose-wheel angle per heading error
+AILERON_SCHEDULE_MAX = 10.0  # the roll loop's largest gain factor on the ground
+GROUND_ROLL_TI_FACTOR = 4.0  # the ground roll loop's integral time, × 1/ωn of the roll design
 #: Where on the shallow segment its pitch feed-forward is trimmed, as a fraction of the
 #: segment's height (10 m on Table 2's track). The air's density changes by 0.15 % over the
 #: segment, which moves the trim pitch by well under 0.01°: any height on it would do.
@@ -126,6 +143,8 @@ class Autopilot:
         as in the paper, forgetting 0.995, the estimator's data band-passed to 1–25 rad/s).
     batch : int, default 1
         Number of aircraft: measurements and commands have a leading axis of this length.
+    flare : bool, default False
+        Fly the flare of ``design.flare`` (False: Table 2's track exactly, as the paper).
 
     Attributes
     ----------
@@ -134,15 +153,26 @@ class Autopilot:
     theta_ff : dict
         The pitch feed-forward (rad) per segment, ``"level"``, ``"steep"``, ``"shallow"``
         (:func:`pitch_feed_forward`).
+    shift : float
+        How far (m) the glide path is moved back for the flare (0 without it).
+    flaring : numpy.ndarray of bool
+        Which aircraft are in the flare (or past it); ``flare_height`` the wheels' measured
+        height (m) at its start (nan before).
     """
 
     def __init__(self, design: AutopilotDesign, params: AircraftParams, inner: str = "aimc",
                  track: StandardTrack | None = None, aimc_options: dict | None = None, *,
-                 batch: int = 1):
+                 batch: int = 1, flare: bool = False):
         self.design = design
         self.inner_kind = _checks.choice("inner", inner, INNER)
         self.track = track or StandardTrack()
         self.batch = _checks.integer("batch", batch, minimum=1)
+        self.flare = design.flare if _checks.boolean("flare", flare) else None
+        self.shift = 0.0 if self.flare is None else design.flare_touchdown.offset
+        self._derotation = (GROUND_PITCH_RAMP if self.flare is None
+                            else self.flare.derotation_time)
+        if self.flare is not None:
+            self._v_min = self.flare.min_airspeed * stall_speed(params)[0]
         land = design.landing
         want = landing_condition(self.track)
         if (land.airspeed, land.gamma) != (want["airspeed"], want["gamma"]):
@@ -176,10 +206,20 @@ class Autopilot:
                           limits=(THETA_LIMITS[0] - 0.2, THETA_LIMITS[1]))
         self.k_pitch_rate = design.pitch.kp * design.pitch.td
         self.k_sink = design.height.kp * design.height.td
+        # the flare's sink-rate loop on ḣ (r = −s_cmd, y = −vd); tt = dt: until the flare it
+        # tracks the pitch command in one period, so that it starts without a bump
+        nose_first, tail_strike = pitch_limits(params)
+        self.flare_pitch = (max(THETA_LIMITS[0], nose_first),
+                            min(THETA_LIMITS[1], tail_strike - TAIL_MARGIN))
+        self.sink = PID(design.sink, dt, batch=N, tt=dt, limits=self.flare_pitch)
         self.speed = PID(design.speed, dt, batch=N,
                          limits=(-self.throttle_ff, 1.0 - self.throttle_ff))
-        ail = math.radians(params["surfaces"]["aileron_limit_deg"])
+        ail = self.aileron_limit = math.radians(params["surfaces"]["aileron_limit_deg"])
         self.roll = PID(design.roll, dt, batch=N, limits=(-ail, ail))
+        g = design.roll
+        self.roll_ground = PID(PIDGains(g.kp, GROUND_ROLL_TI_FACTOR / ROLL_WN, g.td, g.tau_f),
+                               dt, batch=N, limits=(-ail, ail))
+        self._v_land = land.airspeed
         self.course = PID(design.course, dt, batch=N, limits=(-BANK_MAX, BANK_MAX))
         self.cross = PID(design.track, dt, batch=N, limits=(-COURSE_MAX, COURSE_MAX))
         self.rudder_limit = math.radians(params["surfaces"]["rudder_limit_deg"])
@@ -192,9 +232,19 @@ class Autopilot:
     def reset(self) -> None:
         """Zero every loop and forget the touchdown."""
         N = self.batch
-        for c in (self.inner, self.pitch, self.height, self.speed, self.roll, self.course,
-                  self.cross):
+        for c in (self.inner, self.pitch, self.height, self.sink, self.speed, self.roll,
+                  self.roll_ground, self.course, self.cross):
             c.reset()
+        self.flaring = np.zeros(N, dtype=bool)
+        self.t_flare = np.zeros(N)
+        self.flare_height = np.full(N, np.nan)
+        self._sink0 = np.zeros(N)
+        self._thr0 = np.zeros(N)
+        self._thr = np.full(N, self.throttle_ff)
+        self.sink_cmd = np.zeros(N)
+        self._sink_f = np.zeros(N)  # the measured sink rate, low-passed
+        if self.flare is not None:
+            self._sink_a = self.dt / (self.flare.sink_filter + self.dt)
         self.on_ground = np.zeros(N, dtype=bool)
         self.t_ground = np.zeros(N)
         self.theta_touch = np.zeros(N)
@@ -207,19 +257,60 @@ class Autopilot:
         self.commands = np.zeros((N, N_CMD))
         self._primed = False
 
+    def track_height(self, north) -> np.ndarray:
+        """The glide path's height (m) at ``north``: the track, moved back by :attr:`shift`."""
+        return self.track.height(north + self.shift)
+
     def _prime(self, m: dict) -> None:
         """Bumpless start of the loops whose derivatives act on measurements."""
-        self.height.prime(self.track.height(m["north"]), self.wheel_height(m))
+        self.height.prime(self.track_height(m["north"]), self.wheel_height(m))
         self.pitch.prime(m["theta"], m["theta"])
+        self._sink_f = np.array(m["vd"], dtype=float)
         self.speed.prime(self._ground_speed, m["ground_speed"])
         self.roll.prime(np.zeros(self.batch), m["phi"])
         self.cross.prime(np.zeros(self.batch), m["east"])
         self._primed = True
 
-    def wheel_height(self, m: dict) -> np.ndarray:
-        """Height of the main wheels from the measured height and attitude."""
-        return (m["height"] - self.main_x * np.sin(m["theta"])
+    def wheel_height(self, m: dict, height: np.ndarray | None = None) -> np.ndarray:
+        """Height of the main wheels from a measured height of the centre of gravity (default
+        the height sensor's) and the attitude."""
+        h = m["height"] if height is None else height
+        return (h - self.main_x * np.sin(m["theta"])
                 - self.main_z * np.cos(m["theta"]) * np.cos(m["phi"]))
+
+    def _flare(self, m: dict, x_track: np.ndarray, air: np.ndarray, theta_air: np.ndarray,
+               thr_air: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The pitch command and throttle with the flare: who starts it this period, the
+        sink-rate loop for those in it (:mod:`aimc.autoland.flare`)."""
+        fl, dt = self.flare, self.dt
+        agl = m["agl"]
+        h = self.wheel_height(m, np.where(np.isfinite(agl), agl, m["height"]))
+        self._sink_f += self._sink_a * (m["vd"] - self._sink_f)
+        sink = self._sink_f
+        start = (~self.flaring & air & (x_track >= self.track.shallow_start)
+                 & (h <= fl.height(sink)))
+        if start.any():
+            self.flaring |= start
+            self._sink0 = np.where(start, sink, self._sink0)
+            self._thr0 = np.where(start, self._thr, self._thr0)
+            self.flare_height = np.where(start, h, self.flare_height)
+        self.t_flare = np.where(self.flaring, self.t_flare + dt, 0.0)
+        t = self.t_flare - dt  # 0 in the period the flare starts
+        self.sink_cmd = np.where(self.flaring, fl.sink_command(t, self._sink0), sink)
+        theta_sink = self.sink.advance(-self.sink_cmd, -sink)
+        theta = np.where(self.flaring, theta_sink, theta_air)
+        self.sink.applied(theta)
+        theta = np.where(self.flaring, _limit(
+            theta + self.design.sink_feed_forward * (self._sink0 - self.sink_cmd),
+            *self.flare_pitch), theta)
+        if fl.throttle_time > 0:
+            retard = np.maximum(1.0 - t / fl.throttle_time, 0.0)
+        else:
+            retard = 0.0
+        # no retard below the lowest airspeed: there the speed loop keeps the throttle
+        retarding = self.flaring & (m["airspeed"] >= self._v_min)
+        thr = np.where(retarding, self._thr0 * retard, thr_air)
+        return theta, thr
 
     def step(self, m: dict, wow: np.ndarray) -> np.ndarray:
         """One control period: measurements (:mod:`aimc.uav.sensors`) and weight-on-wheels in,
@@ -233,14 +324,19 @@ class Autopilot:
         self.t_ground = np.where(self.on_ground, self.t_ground + dt, 0.0)
         air = ~self.on_ground
         # ---- longitudinal ----------------------------------------------------------------
-        x = m["north"]
+        x = m["north"] + self.shift  # along the track
         h_track = self.track.height(x)
         seg_ff = np.where(x < self.track.arrival, self.theta_ff["level"],
                           np.where(x < self.track.shallow_start, self.theta_ff["steep"],
                                    self.theta_ff["shallow"]))
         theta_air = (seg_ff + self.height.advance(h_track, self.wheel_height(m))
                      + self.k_sink * m["vd"])  # −kp td dh/dt with dh/dt = −vd
-        ramp = _limit(self.t_ground / GROUND_PITCH_RAMP, 0.0, 1.0)
+        v_meas = np.where(air, m["ground_speed"], self.track.ground_speed)
+        thr_air = self.throttle_ff + self.speed.advance(self._ground_speed, v_meas)
+        if self.flare is not None:
+            theta_air, thr_air = self._flare(m, x, air, theta_air, thr_air)
+        self._thr = thr_air
+        ramp = _limit(self.t_ground / self._derotation, 0.0, 1.0)
         theta_ground = self.theta_touch + (THETA_GROUND - self.theta_touch) * ramp
         self.theta_cmd = _limit(np.where(air, theta_air, theta_ground), *THETA_LIMITS)
         self.q_cmd = _limit(
@@ -249,18 +345,28 @@ class Autopilot:
         u = self.inner.advance(self.q_cmd, m["q"])
         # once the nose is down the elevator goes neutral: at roll-out speeds it has no
         # authority left and the pitch loops would only wind up
-        elevator = np.where(self.t_ground > GROUND_PITCH_RAMP + ELEVATOR_RELEASE, 0.0,
+        elevator = np.where(self.t_ground > self._derotation + ELEVATOR_RELEASE, 0.0,
                             self.elevator_ff - u)
-        v_meas = np.where(air, m["ground_speed"], self.track.ground_speed)
-        thr = self.throttle_ff + self.speed.advance(self._ground_speed, v_meas)
-        throttle = np.where(air, thr, 0.0)
+        throttle = np.where(air, thr_air, 0.0)
         brake = np.where(self.t_ground > BRAKE_DELAY, 1.0, 0.0)
         # ---- lateral ---------------------------------------------------------------------
         chi = np.arctan2(m["ve"], m["vn"])
         chi_cmd = self.cross.advance(self._zeros, m["east"])
         phi_air = self.course.advance(_wrap(chi_cmd - chi), self._zeros)
         phi_cmd = np.where(air, phi_air, 0.0)
-        aileron = self.roll.advance(phi_cmd, m["phi"])
+        # on the ground the roll loop's gain is scheduled with the dynamic pressure, (V_land/V)²
+        # (at most AILERON_SCHEDULE_MAX): the aileron's authority falls with V² while the
+        # crosswind's sideslip, and with it the dihedral's rolling moment, grows as the
+        # aircraft slows
+        # and an integral holds the wings level against that moment, which the proportional
+        # loop alone would balance only at some 10° of bank; until touchdown it tracks the
+        # aileron flown, so that it takes over without a bump
+        scale = np.where(air, 1.0, _limit(
+            (self._v_land / np.maximum(m["airspeed"], 1.0)) ** 2, 1.0, AILERON_SCHEDULE_MAX))
+        roll = np.where(air, self.roll.advance(phi_cmd, m["phi"]),
+                        self.roll_ground.advance(self._zeros, m["phi"]))
+        aileron = _limit(roll * scale, -self.aileron_limit, self.aileron_limit)
+        self.roll_ground.applied(aileron / scale)
         self._r_low += self._washout * (m["r"] - self._r_low)
         # positive rudder yaws the nose left (Cnδr < 0): δr = k_r r damps the yaw rate
         yaw_damper = self.design.yaw_damper * (m["r"] - self._r_low)

@@ -10,9 +10,21 @@ runway, independently of the autopilot: linearly interpolated between the states
 after the integration step in which the lowest wheel's height crosses zero. They are the
 position of the main-gear midpoint relative to the aim point (x along the runway, y across),
 the sink rate, airspeed (relative to the air, gusts
-included), ground speed, pitch and bank, and the time. ``bounced`` is true if the wheels rise
+included), ground speed, pitch, bank and heading, the time, ``drift_velocity`` (m/s: the main
+wheels' velocity across the aircraft's heading, positive to the right — the side load a crabbed
+touchdown puts on the gear) and ``crab_deg`` (heading minus the runway's, wrapped to ±180°).
+``on_runway`` says whether every wheel touched within the runway (:mod:`aimc.autoland.runway`):
+a touchdown before the threshold or beyond a side is not a landing. ``flare_height`` is the
+wheels' measured height (m) when the flare began (nan without one, or if it never began). ``bounced`` is true if the wheels rise
 more than 5 cm off the runway after touchdown; ``rollout_distance`` is the distance from
-touchdown to where the ground speed falls below 0.5 m/s (nan if the run ends first).
+touchdown to where the ground speed falls below 0.5 m/s (nan if the run ends first);
+``stopped_on_runway`` whether the main wheels were then on the runway. From touchdown to the
+end of the run, ``max_wheel_offset`` is the largest distance (m) of any wheel from the
+centreline, ``wing_strike`` whether a wing tip (0, ±span/2, 0 in body axes) reached the
+runway (the flight model has no contact there: the wing passes through it) and ``tipped_over``
+whether the bank went past the gear's tip-over angle
+(:func:`~aimc.uav.gear.tip_over_angle`), where the centre of gravity passes over the line
+through the nose wheel and a main wheel.
 ``q_rms_error`` (rad/s) measures the pitch-rate loop in the air: the rms of the aircraft's true
 pitch rate minus the autopilot's pitch-rate command over the control periods before touchdown.
 With AIMC, ``model_gain`` is the gain |Gm(e^{jω dt})| of the internal model in use at
@@ -34,21 +46,27 @@ from ..uav.dynamics import (
     C_THROTTLE,
     X_PD,
     X_PE,
+    X_P,
     X_PN,
     X_Q,
     X_Q0,
+    X_Q1,
+    X_Q2,
     X_Q3,
+    X_R,
     X_U,
     X_W,
     quaternion_to_euler,
     rotation_matrices,
 )
+from ..uav.gear import tip_over_angle
 from ..uav.params import AircraftParams, load_params
 from ..uav.sensors import S_GROUND_SPEED, S_PHI, S_PSI, S_THETA, S_VD
 from ..uav.trim import trim
 from ..uav.wind import Wind
 from .autopilot import INNER, Autopilot
 from .loop_design import AutopilotDesign, design_autopilot
+from .runway import Runway
 from .track import StandardTrack
 
 START_BEFORE_ARRIVAL = 300.0  # m
@@ -56,7 +74,8 @@ STOP_SPEED = 0.5  # m/s
 BOUNCE_HEIGHT = 0.05  # m
 
 RECORDED = ("north", "east", "height", "airspeed", "ground_speed", "sink_rate", "pitch",
-            "bank", "heading", "q", "q_cmd", "theta_cmd", "elevator", "throttle", "wow")
+            "bank", "heading", "q", "q_cmd", "theta_cmd", "elevator", "throttle", "wow",
+            "sink_cmd", "flaring")
 
 
 @dataclass
@@ -86,8 +105,11 @@ class LandingResult:
         return to_pandas(self, series=series, member=member)
 
 
-def initial_state(params: AircraftParams, wind, track: StandardTrack) -> np.ndarray:
-    """Level flight at the arrival height, crabbed to fly north at the track's ground speed."""
+def initial_state(params: AircraftParams, wind, track: StandardTrack,
+                  shift: float = 0.0) -> np.ndarray:
+    """Level flight at the arrival height, crabbed to fly north at the track's ground speed,
+    :data:`START_BEFORE_ARRIVAL` before the arrival point of the track moved back by ``shift``
+    (m; the flare's, :attr:`Autopilot.shift`)."""
     wind = np.asarray(wind, dtype=float)
     air = np.array([track.ground_speed - wind[0], -wind[1]])
     va = float(np.hypot(*air))
@@ -100,7 +122,7 @@ def initial_state(params: AircraftParams, wind, track: StandardTrack) -> np.ndar
     X[quat] = [c * q0 - s * q3, c * q1 - s * q2, c * q2 + s * q1, c * q3 + s * q0]  # yaw first
     R = rotation_matrices(X[quat])
     X[X_U: X_W + 1] += R.T @ wind  # ground-relative body velocity
-    X[X_PN] = track.arrival - START_BEFORE_ARRIVAL
+    X[X_PN] = track.arrival - shift - START_BEFORE_ARRIVAL
     X[X_PE] = 0.0
     X[X_PD] = -(track.arrival_height + params["gear"]["left_main"][2] * math.cos(point.theta))
     return X
@@ -117,7 +139,11 @@ def touchdown_metrics(X: np.ndarray, wind_ned: np.ndarray, gust: np.ndarray, t: 
     v_ned = R @ X[X_U: X_W + 1]
     v_air = v_ned - wind_ned - R @ gust
     euler = quaternion_to_euler(quat)
+    v_main = R @ (X[X_U: X_W + 1] + np.cross(X[X_P: X_R + 1], main))
+    psi = euler[2]
+    drift = -math.sin(psi) * v_main[0] + math.cos(psi) * v_main[1]
     return {"x": float(pos[0]), "y": float(pos[1]), "sink_rate": float(v_ned[2]),
+            "drift_velocity": float(drift), "crab_deg": float(math.degrees(psi)),
             "airspeed": float(np.linalg.norm(v_air)),
             "ground_speed": float(np.hypot(v_ned[0], v_ned[1])),
             "pitch_deg": float(math.degrees(euler[1])), "bank_deg": float(math.degrees(euler[0])),
@@ -135,20 +161,37 @@ def _interpolate(before: dict, after: dict, f: float) -> dict:
     return {k: (1.0 - f) * before[k] + f * after[k] for k in after}
 
 
+def _points_ned(X: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """NED positions (N, P, 3) of body-axis points (P, 3) of every aircraft (N, 17)."""
+    R = rotation_matrices(X[:, X_Q0: X_Q3 + 1])
+    return X[:, None, X_PN: X_PD + 1] + np.einsum("nij,pj->npi", R, points)
+
+
 class _Touchdowns:
     """What :func:`fly` watches per aircraft: the touchdown metrics at the first contact of a
-    wheel, the highest wheel lift after it (a bounce), where the roll-out stopped and the
+    wheel, the highest wheel lift after it (a bounce), where the roll-out stopped, the wheels'
+    largest offset from the centreline and the wing tips' contact after touchdown, and the
     pitch-rate tracking error in the air."""
 
-    def __init__(self, N: int, params: AircraftParams, ap: Autopilot, w_loop: float):
-        self.params, self.ap, self.w_loop = params, ap, w_loop
+    def __init__(self, N: int, params: AircraftParams, ap: Autopilot, w_loop: float,
+                 runway: Runway):
+        self.params, self.ap, self.w_loop, self.runway = params, ap, w_loop, runway
         self.adaptive = ap.inner_kind == "aimc"
         self.touched = np.zeros(N, dtype=bool)
         self.metrics: list[dict | None] = [None] * N
         self.max_lift = np.zeros(N)
         self.stopped_at = np.full(N, np.nan)
+        self.stopped_on_runway = np.zeros(N, dtype=bool)
         self.q_sq = np.zeros(N)
         self.n_air = np.zeros(N)
+        gear = params["gear"]
+        self.wheels = np.array([gear["nose"], gear["left_main"], gear["right_main"]])
+        half = 0.5 * params["geometry"]["span"]
+        self.tips = np.array([[0.0, -half, 0.0], [0.0, half, 0.0]])
+        self.max_offset = np.zeros(N)
+        self.wing_strike = np.zeros(N, dtype=bool)
+        self.tip_angle = tip_over_angle(params)
+        self.tipped = np.zeros(N, dtype=bool)
 
     def pitch_rate_error(self, q: np.ndarray, q_cmd: np.ndarray) -> None:
         """Accumulate (q − q_cmd)² of the aircraft still in the air."""
@@ -179,16 +222,35 @@ class _Touchdowns:
         m = _interpolate(
             touchdown_metrics(self._X_before[i], wind_i, gust_i, t - ac.dt, self.params),
             touchdown_metrics(ac.X[i], wind_i, gust_i, t, self.params), f)
+        wheels = _points_ned(ac.X[i: i + 1], self.wheels)[0]
+        m["on_runway"] = bool(np.all(self.runway.contains(wheels[:, 0], wheels[:, 1])))
+        m["flare_height"] = float(self.ap.flare_height[i])
         if self.adaptive:
             model = self.ap.inner.current_model(i)
             m["model_gain"] = float(abs(model.frequency_response([self.w_loop])[0]))
             m["lambda"] = float(self.ap.inner.log["lam"][i])
         return m
 
-    def stop(self, north: np.ndarray, ground_speed: np.ndarray) -> None:
-        """Mark where the aircraft on the ground have slowed below :data:`STOP_SPEED`."""
+    def ground(self, X: np.ndarray, ground_speed: np.ndarray) -> None:
+        """Once per control period: the wheels' offset from the centreline and the wing tips
+        of the aircraft on the ground, and where they slowed below :data:`STOP_SPEED`."""
+        if not self.touched.any():
+            return
+        wheels = _points_ned(X, self.wheels)
+        offset = np.max(np.abs(wheels[:, :, 1]), axis=1)
+        self.max_offset = np.where(self.touched, np.maximum(self.max_offset, offset),
+                                   self.max_offset)
+        tips = _points_ned(X, self.tips)
+        self.wing_strike |= self.touched & (np.max(tips[:, :, 2], axis=1) >= 0.0)
+        bank = np.arctan2(2 * (X[:, X_Q0] * X[:, X_Q1] + X[:, X_Q2] * X[:, X_Q3]),
+                          1 - 2 * (X[:, X_Q1] ** 2 + X[:, X_Q2] ** 2))
+        self.tipped |= self.touched & (np.abs(bank) >= self.tip_angle)
         stop = self.touched & np.isnan(self.stopped_at) & (ground_speed < STOP_SPEED)
-        self.stopped_at[stop] = north[stop]
+        if stop.any():
+            self.stopped_at[stop] = X[stop, X_PN]
+            mains = wheels[stop, 1:]
+            self.stopped_on_runway[stop] = np.all(
+                self.runway.contains(mains[..., 0], mains[..., 1]), axis=1)
 
     @property
     def all_stopped(self) -> bool:
@@ -198,12 +260,19 @@ class _Touchdowns:
         """Aircraft i's metrics (the module docstring's)."""
         if self.metrics[i] is None:
             return {"touched_down": False, "time": float("nan"), "bounced": False,
-                    "rollout_distance": float("nan"), "stopped": False,
+                    "on_runway": False, "rollout_distance": float("nan"), "stopped": False,
+                    "stopped_on_runway": False, "max_wheel_offset": float("nan"),
+                    "wing_strike": False, "tipped_over": False,
+                    "flare_height": float(self.ap.flare_height[i]),
                     "q_rms_error": float(math.sqrt(self.q_sq[i] / max(self.n_air[i], 1)))}
         d = dict(self.metrics[i])
         d["touched_down"] = True
         d["bounced"] = bool(self.max_lift[i] > BOUNCE_HEIGHT)
         d["stopped"] = bool(not np.isnan(self.stopped_at[i]))
+        d["stopped_on_runway"] = bool(self.stopped_on_runway[i])
+        d["max_wheel_offset"] = float(self.max_offset[i])
+        d["wing_strike"] = bool(self.wing_strike[i])
+        d["tipped_over"] = bool(self.tipped[i])
         d["rollout_distance"] = float(self.stopped_at[i] - d["x"])
         d["q_rms_error"] = float(math.sqrt(self.q_sq[i] / self.n_air[i]))
         return d
@@ -233,6 +302,8 @@ class _Recorder:
         rec["elevator"].append(np.degrees(cmd[:, C_ELEVATOR]))
         rec["throttle"].append(cmd[:, C_THROTTLE].copy())
         rec["wow"].append(ac.weight_on_wheels)
+        rec["sink_cmd"].append(ap.sink_cmd.copy())
+        rec["flaring"].append(ap.flaring.copy())
 
     def arrays(self) -> dict:
         return {k: np.array(v) for k, v in self.series.items()}
@@ -242,7 +313,8 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         seed: int = 0, batch: int | None = None, *, params: AircraftParams | None = None,
         design: AutopilotDesign | None = None, track: StandardTrack | None = None,
         t_max: float = 160.0, record: bool = True, dt: float = 0.01,
-        aimc_options: dict | None = None, sensor_noise: bool = True) -> LandingResult:
+        aimc_options: dict | None = None, sensor_noise: bool = True,
+        flare: bool = True, runway: Runway | None = None) -> LandingResult:
     """Fly the standard track to a stop.
 
     Parameters
@@ -270,6 +342,11 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         Passed to :class:`~aimc.autoland.Autopilot`.
     sensor_noise : bool
         Whether the sensors carry the parameter file's noise and bias.
+    flare : bool, default True
+        Fly the flare of ``design.flare`` (:mod:`aimc.autoland.flare`); False flies Table 2's
+        track exactly, as the paper does.
+    runway : Runway, optional
+        Where a touchdown counts as a landing (default :class:`~aimc.autoland.runway.Runway`).
     """
     controller = _checks.choice("controller", controller, INNER)
     params = params or load_params()
@@ -281,13 +358,17 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
     wind = _checks.finite_array("wind", wind, ndim=1)
     if wind.shape != (3,):
         raise ValueError(f"wind must be a NED vector of 3 numbers; got shape {wind.shape}")
+    flare = _checks.boolean("flare", flare)
+    runway = Runway() if runway is None else runway
+    if not isinstance(runway, Runway):
+        raise TypeError(f"runway must be a Runway; got {type(runway).__name__}")
     sub = max(1, round(design.dt / dt))
     h = design.dt / sub
     ac = Aircraft(params, batch=N, dt=h, wind=Wind(wind, turbulence, seed=seed), seed=seed,
                   sensors=sensor_noise)
-    ac.reset(initial_state(params, wind, track))
-    ap = Autopilot(design, params, controller, track, aimc_options, batch=N)
-    watch = _Touchdowns(N, params, ap, w_loop=1.0 / design.lam_q)
+    ap = Autopilot(design, params, controller, track, aimc_options, batch=N, flare=flare)
+    ac.reset(initial_state(params, wind, track, ap.shift))
+    watch = _Touchdowns(N, params, ap, w_loop=1.0 / design.lam_q, runway=runway)
     rec = _Recorder() if record else None
     for _ in range(round(t_max / design.dt)):
         m = ac.measure()
@@ -295,7 +376,7 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         watch.pitch_rate_error(ac.X[:, X_Q], ap.q_cmd)
         for _ in range(sub):
             watch.step(ac, cmd)
-        watch.stop(ac.X[:, X_PN], ac.signals[:, S_GROUND_SPEED])
+        watch.ground(ac.X, ac.signals[:, S_GROUND_SPEED])
         if rec is not None:
             rec.sample(ac, ap, m, cmd)
         if watch.all_stopped:

@@ -26,7 +26,17 @@ throttle on the sensor noise; the lateral loops diverged through the Dutch roll)
   below the roll loop, and ti = 4/ωc;
 * cross-track: proportional, ẏ = V χ, with a crossover at 0.2 rad/s;
 * a yaw damper on the washed-out yaw rate whose gain raises the Dutch-roll damping of the
-  lateral model to 0.5.
+  lateral model to 0.5;
+* the flare's sink rate by the pitch command (:mod:`aimc.autoland.flare`), on the landing
+  model's ḣ/θ_cmd with the pitch loops closed and the measured sink's low-pass. That model is
+  nearly a constant gain, close to the airspeed (the flight path follows the pitch), from 0.3
+  to 3 rad/s, with the pitch loop's resonance above; so the loop is integral-dominant: a PI
+  with ti = 1/(2ωc) and kp placing the crossover at ωc =
+  :attr:`~aimc.autoland.flare.Flare.sink_crossover` (|C(jωc) P(jωc)| = 1), and a feed-forward
+  of the sink command's change through the model's inverse gain at the command's own
+  frequency 1/τ_f, so that the loop only corrects what the feed-forward misses. A
+  Ziegler–Nichols rule does not apply: the model's only phase crossover is the pitch loop's,
+  near 6 rad/s, far above where the flare works.
 
 The longitudinal loop models include the control surfaces' first-order lags and a digital delay
 of 1.5 control periods (half a period of zero-order hold plus one period of computation — a
@@ -55,6 +65,8 @@ from ..models.process import DelayedTF
 from ..uav.atmosphere import G0
 from ..uav.params import AircraftParams, load_params
 from ..uav.trim import LinearModel, TrimPoint, linearize, trim
+from .flare import Flare
+from .flare_placement import FlareTouchdown, flare_touchdown
 from .track import StandardTrack
 
 NOMINAL = {"airspeed": 50.0, "gamma": 0.0, "altitude": 4000.0}  # cruise (Table 1)
@@ -90,13 +102,24 @@ class AutopilotDesign:
         The paper's outer loops; ``inner_pid`` the PID baseline of the pitch-rate loop.
     speed, roll, course, track : PIDGains
         The loops the paper leaves open.
+    flare : Flare
+        The flare's settings (used when a landing is flown with ``flare=True``).
+    sink : PIDGains
+        The flare's sink-rate loop: pitch command (rad) per sink-rate error (m/s).
+    sink_feed_forward : float
+        Pitch command (rad) per m/s of the sink command's decrease since the flare began.
+    flare_touchdown : FlareTouchdown
+        The flare flown on the linear model from the shallow segment
+        (:func:`~aimc.autoland.flare_placement.flare_touchdown`): its duration, touchdown sink
+        and the glide path's offset.
     yaw_damper : float
         Rudder per (washed-out) yaw rate, δr = k_r r (rad per rad/s).
     loop_models : dict
         The rational plant models the Ziegler–Nichols rule was applied to (``"pitch"``: θ per
         θ-loop output with the pitch-rate loop closed; ``"height"``: h per height-loop output
         with the pitch loops closed; ``"inner"``: the internal model with the sampling delay),
-        for checking the ultimate points with any frequency-response tool.
+        for checking the ultimate points with any frequency-response tool; ``"climb"``: ḣ per
+        pitch command with the pitch loops closed, the sink-rate loop's plant.
     """
 
     dt: float
@@ -114,15 +137,22 @@ class AutopilotDesign:
     track: PIDGains
     yaw_damper: float
     loop_models: dict
+    flare: Flare
+    sink: PIDGains
+    sink_feed_forward: float
+    flare_touchdown: FlareTouchdown
 
     def as_dict(self) -> dict:
         """Gains for the report."""
         out = {"dt": self.dt, "lam_q": self.lam_q, "yaw_damper": self.yaw_damper,
+               "sink_feed_forward": self.sink_feed_forward,
+               "flare_touchdown": dict(vars(self.flare_touchdown)),
                "gm_nominal": {"num": self.gm_nominal.num.tolist(),
                               "den": self.gm_nominal.den.tolist()},
                "arx_nominal": {"a": self.arx_nominal.a.tolist(), "b": self.arx_nominal.b.tolist(),
                                "nk": self.arx_nominal.nk}}
-        for name in ("inner_pid", "pitch", "height", "speed", "roll", "course", "track"):
+        out["flare"] = dict(vars(self.flare))
+        for name in ("inner_pid", "pitch", "height", "speed", "roll", "course", "track", "sink"):
             g = getattr(self, name)
             out[name] = {"kp": g.kp, "ti": g.ti, "td": g.td, "tau_f": g.tau_f}
             if isinstance(g, ZieglerNicholsGains):
@@ -155,6 +185,19 @@ def _closed(G_open_out, G_y, C):
     """Output of interest per reference when ``C`` closes the loop around ``G_y``:
     ``G_open_out C / (1 + C G_y)``."""
     return control.minreal(G_open_out * C / (1 + C * G_y), tol=1e-9, verbose=False)
+
+
+def _output_tf(A, B, C_row, in_col) -> control.TransferFunction:
+    """Output ``C_row · x`` per input ``in_col``."""
+    return control.ss2tf(control.ss(A, B[:, [in_col]], np.atleast_2d(C_row), 0.0))
+
+
+def _sink_loop(model: control.TransferFunction, crossover: float) -> PIDGains:
+    """The flare's PI on ḣ per pitch command: ti = 1/(2ωc), kp such that the loop gain is 1 at
+    ωc = ``crossover``."""
+    ti = 0.5 / crossover
+    shape = abs(1.0 + 1.0 / (1j * crossover * ti))  # |C(jωc)| / kp
+    return PIDGains(kp=1.0 / (shape * float(abs(model(1j * crossover)))), ti=ti)
 
 
 def _longitudinal(lin: LinearModel):
@@ -190,7 +233,8 @@ def landing_condition(track: StandardTrack) -> dict:
 
 
 def design_autopilot(params: AircraftParams | None = None, dt: float = 0.02,
-                     lam_q: float = 0.2, track: StandardTrack | None = None) -> AutopilotDesign:
+                     lam_q: float = 0.2, track: StandardTrack | None = None,
+                     flare: Flare | None = None) -> AutopilotDesign:
     """Design every loop of :mod:`aimc.autoland.autopilot` from the parameter file.
 
     Parameters
@@ -205,8 +249,14 @@ def design_autopilot(params: AircraftParams | None = None, dt: float = 0.02,
         The track to be flown (default: Table 2's); the landing condition, and with it the
         outer loops' models and the feed-forward, is its steep descent
         (:func:`landing_condition`).
+    flare : Flare, optional
+        The flare's settings (default ``Flare()``); the sink-rate loop is placed at its
+        ``sink_crossover``.
     """
     params = params or load_params()
+    flare = Flare() if flare is None else flare
+    if not isinstance(flare, Flare):
+        raise TypeError(f"flare must be a Flare; got {type(flare).__name__}")
     dt = _checks.positive("dt", dt)
     lam_q = _checks.positive("lam_q", lam_q)
     track = track or StandardTrack()
@@ -225,6 +275,7 @@ def design_autopilot(params: AircraftParams | None = None, dt: float = 0.02,
     A, B = _longitudinal(lin_land)
     act = control.tf([1.0], [tau_e, 1.0])
     Gq, Gth, Gh = (-_tf(A, B, i, 0) * act for i in (2, 3, 4))  # per unit IMC output u = −δe
+    G_climb = -_output_tf(A, B, A[4], 0) * act  # ḣ = A[4]·x
     Cq = design_imc(gm, lam_q).feedback_controller(pade_order=2) * D
     G_inner = gm.pade(2) * D
     inner_pid = _zn(G_inner, dt)
@@ -233,6 +284,14 @@ def design_autopilot(params: AircraftParams | None = None, dt: float = 0.02,
     K_theta = pitch.to_tf()
     P_h = _closed(_closed(Gh, Gq, Cq), P_theta, K_theta)
     height = _zn(P_h, dt, OUTER_RULE)
+    P_climb = _closed(_closed(G_climb, Gq, Cq), P_theta, K_theta)  # ḣ per θ_cmd
+    P_climb = P_climb * control.tf([1.0], [flare.sink_filter, 1.0])  # the measured sink's filter
+    sink = _sink_loop(P_climb, flare.sink_crossover)
+    sink_ff = 1.0 / float(abs(P_climb(1j / flare.time_constant)))
+    touchdown = flare_touchdown(
+        A, B, elevator_tau=tau_e, engine_tau=params["propulsion"]["throttle_tau"], inner=Cq,
+        pitch=K_theta, sink=sink, sink_feed_forward=sink_ff, flare=flare,
+        sink0=track.shallow_sink, throttle0=landing.throttle, ground_speed=track.ground_speed)
     # speed with the flight path held: V̇ = X_V V + X_T δT, engine lag and delay by the half
     # rule (the engine lag is the smaller time constant)
     t_engine = params["propulsion"]["throttle_tau"]
@@ -256,5 +315,8 @@ def design_autopilot(params: AircraftParams | None = None, dt: float = 0.02,
                            arx_nominal=arx, inner_pid=inner_pid, pitch=pitch, height=height,
                            speed=speed, roll=roll, course=course, track=cross_track,
                            yaw_damper=float(k_r),
-                           loop_models={"inner": G_inner, "pitch": P_theta, "height": P_h})
+                           loop_models={"inner": G_inner, "pitch": P_theta, "height": P_h,
+                                        "climb": P_climb},
+                           flare=flare, sink=sink, sink_feed_forward=sink_ff,
+                           flare_touchdown=touchdown)
 

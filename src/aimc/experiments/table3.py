@@ -44,7 +44,7 @@ def run(seed: int = 0) -> tuple[list[dict], dict]:
     rows, results = [], {}
     for wname, wind in WINDS.items():
         for ctrl in CONTROLLERS:
-            res = fly(ctrl, wind, design=design, seed=seed)
+            res = fly(ctrl, wind, design=design, seed=seed, flare=False)
             m = res.metrics[0]
             px, py, pva, pvg, ppitch = PAPER[ctrl, wname]
             rows.append({
@@ -60,75 +60,6 @@ def run(seed: int = 0) -> tuple[list[dict], dict]:
             })
             results[ctrl, wname] = res
     return rows, results
-
-
-def monte_carlo(n: int = 200, turbulence: str = "light",
-                seed: int = 0) -> tuple[list[dict], dict]:
-    """Table 3's six cells flown ``n`` times each in turbulence, seeds ``seed … seed + n − 1``
-    for every controller (the same gusts and sensor noise for all), and AIMC once more without
-    its MRAC compensation, to tell the compensation's share from the parameter adaptation's.
-
-    One row per cell: the touchdown scatter (mean and 95th percentile of |x|, largest |y|),
-    sink rate (mean, largest), pitch range, the share that bounced or left the 0–6° pitch band,
-    the pitch-rate tracking error (mean of each landing's rms) and, for AIMC, the mean gain of
-    the internal model at 1/λ and the mean λ at touchdown. Also returns the touchdown points
-    (x, sink rate) per IMC and AIMC cell for :func:`scatter_figure`.
-    """
-    design = design_autopilot()
-    rows, points = [], {}
-    variants = [(c, None, c.upper()) for c in CONTROLLERS]
-    variants.append(("aimc", {"mrac": False}, "AIMC without MRAC"))
-    for wname, wind in WINDS.items():
-        for ctrl, options, label in variants:
-            res = fly(ctrl, wind, turbulence, seed=seed, batch=n, design=design, record=False,
-                      aimc_options=options)
-            ms = [m for m in res.metrics if m["touched_down"]]
-            x = np.abs([m["x"] for m in ms])
-            sink = np.array([m["sink_rate"] for m in ms])
-            pitch = np.array([m["pitch_deg"] for m in ms])
-            if options is None:
-                points[ctrl, wname] = (np.array([m["x"] for m in ms]), sink)
-            adaptive = ctrl == "aimc"
-            rows.append({
-                "method": label, "wind": wname, "turbulence": turbulence,
-                "landings": n, "touched_down": len(ms),
-                "mean abs x (m)": float(np.mean(x)), "p95 abs x (m)": float(np.percentile(x, 95)),
-                "max abs y (m)": float(np.max(np.abs([m["y"] for m in ms]))),
-                "mean sink (m/s)": float(np.mean(sink)), "max sink (m/s)": float(np.max(sink)),
-                "pitch min (°)": float(pitch.min()), "pitch max (°)": float(pitch.max()),
-                "bounced %": 100.0 * np.mean([m["bounced"] for m in ms]),
-                "outside 0–6° %": 100.0 * np.mean((pitch < 0.0) | (pitch > 6.0)),
-                "q rms (°/s)": math.degrees(float(np.mean([m["q_rms_error"]
-                                                           for m in res.metrics]))),
-                "model gain at 1/λ": (float(np.mean([m["model_gain"] for m in ms]))
-                                      if adaptive else math.nan),
-                "λ at touchdown (s)": (float(np.mean([m["lambda"] for m in ms]))
-                                       if adaptive else math.nan),
-            })
-    return rows, points
-
-
-def scatter_figure(points: dict, path: Path, turbulence: str = "light") -> Path:
-    """Touchdown points (x against sink rate) of the Monte Carlo, IMC and AIMC per wind."""
-    import matplotlib.pyplot as plt
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig, axes = plt.subplots(1, len(WINDS), figsize=(11, 3.6), sharey=True)
-    for ax, wname in zip(axes, WINDS, strict=True):
-        for ctrl, color in (("imc", "tab:red"), ("aimc", "tab:blue")):
-            x, sink = points[ctrl, wname]
-            ax.scatter(x, sink, s=6, alpha=0.5, color=color, label=ctrl.upper())
-        ax.axvspan(-5, 5, color="0.9", zorder=0)
-        ax.axhline(0.6, color="k", lw=0.8, ls=":")
-        ax.set_title(f"{wname} {WINDS[wname]}, {turbulence} turbulence", fontsize=9)
-        ax.set_xlabel("touchdown x from the aim point (m)")
-        ax.grid(alpha=0.3)
-    axes[0].set_ylabel("sink rate at touchdown (m/s)")
-    axes[0].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
 
 
 def write_csv(rows: list[dict], path: Path) -> Path:

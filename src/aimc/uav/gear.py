@@ -84,3 +84,31 @@ def pitch_limits(params: AircraftParams | None = None) -> tuple[float, float]:
     nose_wheel_first = math.atan2(nose[2] - main[2], nose[0] - main[0])
     tail_strike = math.atan2(main[2] - tail[2], main[0] - tail[0])
     return float(nose_wheel_first), float(tail_strike)
+
+
+def tip_over_angle(params: AircraftParams | None = None) -> float:
+    """The bank (rad) at which the aircraft, standing on its wheels, tips over sideways: the
+    centre of gravity passes over the line through the nose wheel and a main wheel.
+
+    Seen from above, the centre of gravity lies a distance d inside that line; it stands
+    h = mean z of the two wheels above them; banking about the line by atan(d / h) brings it
+    over the line (the smaller of the left and right sides). For the shipped gear (nose at
+    (1.2, 0), mains at (−0.25, ±0.8), all 0.55 m below the centre of gravity):
+    d = 1.2 · 0.8 / √(1.45² + 0.8²) = 0.580 m and atan(0.580 / 0.55) = 46.5°. The wing tip meets
+    the runway well before (about 10° for a 6.5 m span).
+
+    Examples
+    --------
+    >>> round(math.degrees(tip_over_angle()), 1)
+    46.5
+    """
+    points = contact_points(params)
+    nose = points["nose"]
+    angles = []
+    for side in ("left_main", "right_main"):
+        main = points[side]
+        edge = main[:2] - nose[:2]
+        d = abs(edge[0] * (0.0 - nose[1]) - edge[1] * (0.0 - nose[0])) / np.hypot(*edge)
+        h = 0.5 * (nose[2] + main[2])
+        angles.append(math.atan2(d, h))
+    return float(min(angles))

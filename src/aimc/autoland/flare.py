@@ -1,0 +1,148 @@
+"""The flare: the last metres of the shallow segment flown as a sink-rate command.
+
+Below the flare height
+
+    h_f = min(h_max, max(h_min, τ_f · ṡ))                       (ṡ: the sink rate, m/s)
+
+the height command gives way to a sink-rate command that decays exponentially from the sink
+rate s₀ at the flare's start to the touchdown target s_td,
+
+    s_cmd(t) = s_td + (s₀ − s_td) e^{−t/τ_f}                     (t from the flare's start),
+
+flown by a sink-rate loop through the pitch cascade (the pitch-rate loop — IMC, AIMC or PID —
+unchanged), while the throttle is retarded linearly from its value at the flare's start to idle
+over ``throttle_time``. Flown exactly, the command brings the wheels from h_f to the runway in
+the time T that solves
+
+    h_f = s_td T + (s₀ − s_td) τ_f (1 − e^{−T/τ_f})              (:meth:`Flare.duration`),
+
+and h_f = τ_f s₀ is the height at which a pure exponential flare (s_td = 0) would start with
+the sink it has: the rule of PX4's flare height max(FW_LND_FLALT, FW_LND_FL_TIME × sink).
+Where it touches down on the aircraft's linear model, and with it where the glide path is put,
+is :mod:`aimc.autoland.flare_placement`'s.
+
+Defaults and why (the anchors: ArduPilot LAND_FLARE_ALT 3 m, LAND_FLARE_SEC 2 s,
+TECS_LAND_SINK 0.25 m/s; PX4 FW_LND_FLALT 0.5 m, FW_LND_FL_TIME 1 s, FW_LND_FL_SINK 0.25 m/s;
+the numbers measured are in ``docs/flare.md``):
+
+* ``time_constant`` τ_f = 1.5 s, between PX4's 1 s and ArduPilot's 2 s. At the shallow
+  segment's 0.5 m/s, τ_f s₀ = 0.75 m stays below h_min, so the flare starts at h_min whatever
+  the noise on the measured sink, and the command has decayed to within 10 % of s_td
+  (1 − e^{−T/τ_f} = 0.84) at the touchdown, 2.7 s later. With 2 s the flare height sat on the
+  edge between the two rules and the touchdown came at 1.2 τ_f, with a third of the excess sink
+  left; in light turbulence the mean touchdown sink was 0.59–0.66 m/s against 0.55–0.57.
+* ``min_height`` h_min = 1 m, between PX4's 0.5 m and ArduPilot's 3 m: two and a half seconds
+  of flare at this speed and sink.
+* ``max_height`` h_max = 3 m, ArduPilot's LAND_FLARE_ALT. In turbulence the sink rate swings
+  by metres per second; without the cap a downdraft at 15 m started the flare there, and the
+  retarded throttle then bled the speed away in the gusts until the aircraft stalled.
+* ``sink_target`` s_td = 0.25 m/s, the touchdown sink of both PX4 (FW_LND_FL_SINK) and
+  ArduPilot (TECS_LAND_SINK); a quarter of the 1.0 m/s at which a touchdown counts as firm
+  (:mod:`aimc.autoland.runway`).
+* ``throttle_time`` = 4 s: from the flare's start to idle, half of it gone at the touchdown.
+  Cutting it over 2 s took the lift of 1–2 m/s of speed away faster than the sink-rate loop
+  put it back with pitch, and the touchdown came harder (0.47 against 0.37 m/s in still air).
+* ``min_airspeed`` = 1.2: the retard stops, and the speed loop takes the throttle back, while
+  the measured airspeed is below this multiple of the sea-level stall speed
+  (:func:`~aimc.uav.trim.stall_speed`): 35 m/s for the shipped UAV, against 40–52 m/s on
+  the approach in Table 3's winds.
+* ``sink_crossover`` = 0.5 rad/s: the sink-rate loop's crossover on the linear model
+  (:func:`~aimc.autoland.loop_design.design_autopilot`; gain margin 3.4, phase margin 106°).
+  Faster loops fed the gusts' sink into the pitch near the pitch loop's resonance (3 rad/s): in
+  light turbulence the touchdowns came harder, 0.68–0.69 m/s mean at 1 rad/s and 0.74–0.86 at
+  2 rad/s, against 0.60–0.68 at 0.5 rad/s (τ_f = 2 s in that comparison); the feed-forward
+  carries the command itself.
+* ``sink_filter`` = 0.1 s: the sink rate the flare starts from and flies is the measured
+  vertical speed through a first-order low-pass of this time constant (the sensor's 0.1 m/s
+  of white noise at 50 Hz falls to about 0.03 m/s); the lag is in the loop model.
+* ``derotation_time`` = 0.15 s: after touchdown the pitch command comes down to the ground
+  attitude in this time (Table 2's track keeps 0.5 s). Landing slower and softer, the aircraft
+  keeps more of its lift at touchdown, and with 0.5 s 10–15 % of the light-turbulence
+  landings left the runway again by more than 5 cm; with 0.15 s 0.5–1.5 %.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .. import _checks
+
+
+@dataclass(frozen=True)
+class Flare:
+    """The flare's settings (see the module docstring for the defaults).
+
+    Attributes
+    ----------
+    min_height, max_height : float
+        h_min and h_max (m, 0 < h_min ≤ h_max ≤ 100): the bounds of the flare height.
+    time_constant : float
+        τ_f (s, in (0, 60]): the flare height per sink rate and the sink command's decay time.
+    sink_target : float
+        s_td (m/s, in (0, 10]): the touchdown sink rate the command decays to.
+    throttle_time : float
+        Seconds (in [0, 600]) from the flare's start to idle throttle (0: idle at once).
+    min_airspeed : float
+        Airspeed (× the sea-level stall speed, in [1, 10]) below which the throttle is not
+        retarded.
+    sink_crossover : float
+        Crossover frequency (rad/s, in (0, 100]) of the sink-rate loop
+        (:func:`~aimc.autoland.loop_design.design_autopilot` places it on the linear model).
+    sink_filter : float
+        Time constant (s, in [0, 60]) of the low-pass on the measured sink rate.
+    derotation_time : float
+        Seconds (in (0, 60]) over which the pitch command comes down to the ground attitude
+        after touchdown (Table 2's track without the flare keeps
+        :data:`~aimc.autoland.autopilot.GROUND_PITCH_RAMP`).
+    """
+
+    min_height: float = 1.0
+    max_height: float = 3.0
+    time_constant: float = 1.5
+    sink_target: float = 0.25
+    throttle_time: float = 4.0
+    min_airspeed: float = 1.2
+    sink_crossover: float = 0.5
+    sink_filter: float = 0.1
+    derotation_time: float = 0.15
+
+    def __post_init__(self):
+        _checks.in_range("min_height", self.min_height, 0.0, 100.0, low_open=True)
+        _checks.in_range("max_height", self.max_height, self.min_height, 100.0)
+        _checks.in_range("time_constant", self.time_constant, 0.0, 60.0, low_open=True)
+        _checks.in_range("sink_target", self.sink_target, 0.0, 10.0, low_open=True)
+        _checks.in_range("throttle_time", self.throttle_time, 0.0, 600.0)
+        _checks.in_range("min_airspeed", self.min_airspeed, 1.0, 10.0)
+        _checks.in_range("sink_crossover", self.sink_crossover, 0.0, 100.0, low_open=True)
+        _checks.in_range("sink_filter", self.sink_filter, 0.0, 60.0)
+        _checks.in_range("derotation_time", self.derotation_time, 0.0, 60.0, low_open=True)
+
+    def height(self, sink):
+        """The flare height h_f = min(h_max, max(h_min, τ_f · sink)) (m) at a sink rate (m/s,
+        positive down; a climb counts as zero)."""
+        return np.minimum(self.max_height, np.maximum(
+            self.min_height, self.time_constant * np.maximum(sink, 0.0)))
+
+    def sink_command(self, t, sink0):
+        """s_cmd(t) = s_td + (s₀ − s_td) e^{−t/τ_f} (m/s) at ``t`` s after the flare's start
+        with the sink rate ``sink0`` then."""
+        return (self.sink_target
+                + (sink0 - self.sink_target) * np.exp(-np.asarray(t) / self.time_constant))
+
+    def duration(self, sink0: float) -> float:
+        """Time (s) the command takes from h_f(sink0) to the runway, flown exactly: the root
+        of h_f = s_td T + (s₀ − s_td) τ_f (1 − e^{−T/τ_f})."""
+        s0 = max(_checks.real("sink0", sink0), 0.0)
+        h, tau, s_td = float(self.height(s0)), self.time_constant, self.sink_target
+
+        def gap(t):
+            return s_td * t + (s0 - s_td) * tau * (1.0 - math.exp(-t / tau)) - h
+
+        # gap rises from −h at t = 0 (its slope is the commanded sink, > 0); at the upper end
+        # of the bracket it is ≥ 0 (h ≥ τ_f s₀ bounds the exponential's part)
+        upper = h / min(s_td, s0) if s0 > 0 else h / s_td + tau
+        return float(brentq(gap, 0.0, upper))

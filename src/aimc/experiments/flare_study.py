@@ -1,0 +1,213 @@
+"""The flare in turbulence: IMC, AIMC and PID with and without it, on the same seeds.
+
+:func:`monte_carlo` flies each cell (wind × controller × flare on/off) ``n`` times in one batch,
+landing i of every cell with seed ``seed + i`` (the same gusts and sensor noise for every
+controller and for both modes), and summarises the touchdowns (:func:`summarise`).
+:func:`targets` sets the summaries beside the flare's targets, :func:`figure` draws the flare
+(height, sink rate and pitch against the distance from the aim point, several seeds).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..autoland import StandardTrack, design_autopilot, fly
+from ..autoland.autopilot import TAIL_MARGIN
+from ..autoland.runway import FIRM_SINK
+from ..uav.gear import pitch_limits
+from ..uav.params import load_params
+from .statistics import wilson_interval
+from .table3 import WINDS
+
+CONTROLLERS = ("imc", "aimc", "pid")
+#: Wheels within this distance (m) of the centreline through the roll-out count as kept on the
+#: runway's centre.
+CENTRELINE = 10.0
+
+
+def pitch_band(params=None) -> tuple[float, float]:
+    """The touchdown pitch band (°): from the nose-wheel-first attitude to the tail-strike
+    attitude less :data:`~aimc.autoland.autopilot.TAIL_MARGIN`."""
+    low, high = pitch_limits(params or load_params())
+    return math.degrees(low), math.degrees(high - TAIL_MARGIN)
+
+
+def summarise(metrics: list[dict], band: tuple[float, float]) -> dict:
+    """One cell's touchdown statistics (rates in %, with the Wilson 95 % interval of the
+    bounce rate)."""
+    n = len(metrics)
+    ms = [m for m in metrics if m["touched_down"]]
+    k = len(ms)
+
+    def col(key):
+        return np.array([m[key] for m in ms], dtype=float)
+
+    sink, x, y, pitch = col("sink_rate"), col("x"), col("y"), col("pitch_deg")
+    bounced = int(sum(m["bounced"] for m in ms))
+    lo, hi = wilson_interval(bounced, max(k, 1)) if k else (math.nan, math.nan)
+    kept = [m["stopped_on_runway"] and m["max_wheel_offset"] <= CENTRELINE for m in ms]
+    row = {
+        "landings": n, "touched down": k,
+        "on runway %": 100.0 * np.mean([m["on_runway"] for m in ms]) if k else math.nan,
+        "bounced %": 100.0 * bounced / k if k else math.nan,
+        "bounce 95 % interval": f"{100 * lo:.2f}–{100 * hi:.2f}",
+        "mean sink (m/s)": float(np.mean(sink)) if k else math.nan,
+        "p99 sink (m/s)": float(np.percentile(sink, 99)) if k else math.nan,
+        "max sink (m/s)": float(np.max(sink)) if k else math.nan,
+        "firm %": 100.0 * float(np.mean(sink > FIRM_SINK)) if k else math.nan,
+        "mean x (m)": float(np.mean(x)) if k else math.nan,
+        "p95 |x| (m)": float(np.percentile(np.abs(x), 95)) if k else math.nan,
+        "max |y| (m)": float(np.max(np.abs(y))) if k else math.nan,
+        "pitch min (°)": float(pitch.min()) if k else math.nan,
+        "pitch max (°)": float(pitch.max()) if k else math.nan,
+        "pitch in band %": (100.0 * float(np.mean((pitch >= band[0]) & (pitch <= band[1])))
+                            if k else math.nan),
+        "mean |drift| (m/s)": float(np.mean(np.abs(col("drift_velocity")))) if k else math.nan,
+        "wing-tip strike %": 100.0 * np.mean([m["wing_strike"] for m in ms]) if k else math.nan,
+        "tipped over %": 100.0 * np.mean([m["tipped_over"] for m in ms]) if k else math.nan,
+        "stopped within 10 m of the centreline %": 100.0 * np.mean(kept) if k else math.nan,
+    }
+    return row
+
+
+def monte_carlo(n: int = 200, turbulence: str = "light", seed: int = 1,
+                controllers=CONTROLLERS, winds=None, flare_modes=(False, True),
+                design=None) -> tuple[list[dict], dict]:
+    """Every wind × controller × flare mode flown ``n`` times, landing i with seed
+    ``seed + i`` in every cell. Returns one row per cell (``wind, controller, flare,
+    turbulence`` and the columns of :func:`summarise`) and the touchdown points
+    ``{(controller, wind, flare): (x, sink rate)}`` for :func:`scatter_figure`."""
+    design = design or design_autopilot()
+    band = pitch_band()
+    winds = WINDS if winds is None else winds
+    rows, points = [], {}
+    for wname, wind in winds.items():
+        for ctrl in controllers:
+            for flare in flare_modes:
+                res = fly(ctrl, wind, turbulence, seed=seed, batch=n, design=design,
+                          record=False, flare=flare)
+                rows.append({"wind": wname, "controller": ctrl.upper(), "flare": flare,
+                             "turbulence": turbulence, **summarise(res.metrics, band)})
+                ms = [m for m in res.metrics if m["touched_down"]]
+                points[ctrl, wname, flare] = (np.array([m["x"] for m in ms]),
+                                              np.array([m["sink_rate"] for m in ms]))
+    return rows, points
+
+
+def scatter_figure(points: dict, path: Path, turbulence: str = "light",
+                   controller: str = "aimc") -> Path:
+    """Touchdown points (x against sink rate) of one controller per wind, with and without
+    the flare."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    winds = sorted({w for (_, w, _) in points}, key=list(WINDS).index)
+    fig, axes = plt.subplots(1, len(winds), figsize=(11, 3.6), sharey=True, squeeze=False)
+    for ax, wname in zip(axes[0], winds, strict=True):
+        for flare, color in ((False, "tab:red"), (True, "tab:blue")):
+            if (controller, wname, flare) not in points:
+                continue
+            x, sink = points[controller, wname, flare]
+            ax.scatter(x, sink, s=6, alpha=0.5, color=color,
+                       label=f"{controller.upper()}, " + ("flare" if flare else "no flare"))
+        ax.axvspan(-25, 25, color="0.92", zorder=0)
+        ax.axhline(FIRM_SINK, color="k", lw=0.8, ls=":")
+        ax.set_title(f"{wname} {WINDS[wname]}, {turbulence} turbulence", fontsize=9)
+        ax.set_xlabel("touchdown x from the aim point (m)")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("sink rate at touchdown (m/s)")
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+#: The flare's targets per turbulence, for AIMC with the flare: (column, limit, kind) with kind
+#: "max" (the value must not exceed the limit) or "min".
+TARGETS = {
+    "none": (("p95 |x| (m)", 5.0, "max"), ("max |y| (m)", 1.0, "max"),
+             ("max sink (m/s)", 0.4, "max"), ("pitch in band %", 100.0, "min"),
+             ("bounced %", 0.0, "max")),
+    "light": (("bounced %", 1.0, "max"), ("p99 sink (m/s)", 1.0, "max"),
+              ("mean sink (m/s)", 0.45, "max"), ("p95 |x| (m)", 25.0, "max"),
+              ("max |y| (m)", 1.5, "max"), ("pitch in band %", 99.0, "min")),
+    "moderate": (("bounced %", 3.0, "max"), ("p99 sink (m/s)", 1.5, "max"),
+                 ("tipped over %", 0.0, "max"),
+                 ("stopped within 10 m of the centreline %", 99.9, "min")),
+}
+
+
+def targets(rows: list[dict], controllers=("AIMC",)) -> list[dict]:
+    """The flare's targets beside the measured values of the flare rows of ``rows`` (with
+    turbulence "none" the still-air targets hold for every controller)."""
+    out = []
+    for r in rows:
+        if not r["flare"]:
+            continue
+        turb = r["turbulence"]
+        if turb != "none" and r["controller"] not in controllers:
+            continue
+        for key, limit, kind in TARGETS.get(turb, ()):
+            value = r[key]
+            met = value <= limit if kind == "max" else value >= limit
+            out.append({"turbulence": turb, "wind": r["wind"], "controller": r["controller"],
+                        "target": f"{key} {'≤' if kind == 'max' else '≥'} {limit:g}",
+                        "measured": value, "met": bool(met)})
+    return out
+
+
+def figure(path: Path, members: int = 8, turbulence: str = "light", seed: int = 1,
+           wind=(0.0, 0.0, 0.0), design=None) -> Path:
+    """The flare against the paper's track: height, sink rate and pitch against the distance
+    from the aim point for ``members`` AIMC landings (the same seeds with and without the
+    flare)."""
+    import matplotlib.pyplot as plt
+
+    design = design or design_autopilot()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(3, 2, figsize=(10, 7.5), sharex=True, sharey="row")
+    for col, flare in enumerate((False, True)):
+        res = fly("aimc", wind, turbulence, seed=seed, batch=members, design=design,
+                  flare=flare)
+        s = res.series
+        for k in range(members):
+            air = ~s["wow"][:, k].astype(bool)
+            last = int(np.argmin(air)) if not air.all() else len(air)
+            sl = slice(max(0, last - 400), last + 25)  # the last 8 s and half a second after
+            x = s["north"][sl, k]
+            axes[0, col].plot(x, s["height"][sl, k], lw=0.8)
+            axes[1, col].plot(x, s["sink_rate"][sl, k], lw=0.6)
+            axes[2, col].plot(x, s["pitch"][sl, k], lw=0.8)
+        xs = np.linspace(-360.0, 100.0, 200)
+        track = StandardTrack()
+        shift = (design.flare.glide_path_offset(track.shallow_sink, track.ground_speed)
+                 if flare else 0.0)
+        axes[0, col].plot(xs, track.height(xs + shift), "k:", lw=1.0,
+                          label="glide path")
+        axes[0, col].set_title(("with the flare" if flare else "Table 2's track, no flare")
+                               + f" — AIMC, {turbulence} turbulence, wind {tuple(wind)}",
+                               fontsize=9)
+        axes[0, col].legend(fontsize=7)
+    band = pitch_band()
+    for ax in axes[2]:
+        ax.axhspan(*band, color="0.92", zorder=0)
+    for ax in axes.flat:
+        ax.grid(alpha=0.3)
+        ax.axvline(0.0, color="k", lw=0.6)
+    axes[0, 0].set_ylim(-0.2, 4.0)
+    axes[1, 0].set_ylim(-0.5, 2.0)
+    axes[0, 0].set_ylabel("main-wheel height (m)")
+    axes[1, 0].set_ylabel("sink rate (m/s)")
+    axes[2, 0].set_ylabel("pitch (°)")
+    for ax in axes[2]:
+        ax.set_xlabel("distance from the aim point (m)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
