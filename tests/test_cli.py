@@ -168,7 +168,7 @@ def test_design_json_has_null_for_the_exact_imc_gains(capsys):
 def test_landing_json_rollout_distance_is_null_when_the_run_ends_first(capsys, monkeypatch):
     # calm-air AIMC touches down at t ≈ 79 s and stops ≈ 335 m later; 85 s is too short to stop
     monkeypatch.setattr(aimc.autoland, "fly", functools.partial(aimc.autoland.fly, t_max=85.0))
-    assert main(["landing", "--controller", "aimc", "--json"]) == 0
+    assert main(["landing", "--controller", "aimc", "--no-flare", "--json"]) == 0
     r = strict_json(capsys.readouterr().out)
     assert r["touched_down"] is True and r["stopped"] is False
     assert r["rollout_distance"] is None

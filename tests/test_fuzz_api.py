@@ -46,7 +46,11 @@ from aimc import (
     simulate,
     ziegler_nichols,
 )
+from aimc.autoland.flare import Flare
+from aimc.autoland.runway import Runway
 from aimc.controllers import EstimatorOptions, ModelStructure, SupervisorOptions
+from aimc.experiments.flare_study import rice_touchdown_sink
+from aimc.experiments.statistics import wilson_interval
 
 SPECIAL = [math.nan, math.inf, -math.inf, 1e300, -1e300, 1e-300, -1e-300, 0.0, -0.0, -1.0, 1.0,
            0.5, 2.0, 1e10, -1e10, 0, -3, 7, 1]
@@ -453,3 +457,29 @@ def test_metrics_of_a_diverging_run_are_inf_without_a_warning():
     t = np.arange(3.0)
     m = step_metrics(t, np.ones(3), np.array([0.0, 1e200, 1e300]), np.zeros(3))
     assert m["ise"][0] == math.inf and not m["stable"][0]
+
+
+# -- the flare, the runway and the campaign statistics ----------------------------------------
+
+def _flare_then(flare):
+    """A Flare just built gives a finite height, command and duration."""
+    assert_finite([flare.height(0.5), flare.sink_command(1.0, 0.5), flare.duration(0.5)])
+
+
+LANDING_FUNCTIONS = {
+    "Flare": (Flare, dict(min_height=1.0, max_height=3.0, time_constant=1.5, sink_target=0.25,
+                          throttle_time=4.0, min_airspeed=1.2, sink_crossover=0.5,
+                          sink_filter=0.1, derotation_time=0.15), _flare_then),
+    "Flare.duration": (lambda sink0: Flare().duration(sink0), dict(sink0=0.5), None),
+    "Runway": (Runway, dict(threshold=-300.0, length=2000.0, width=30.0), None),
+    "wilson_interval": (wilson_interval, dict(k=3, n=10, z=1.96), None),
+    "rice_touchdown_sink": (rice_touchdown_sink, dict(mean=0.5, std=0.3), None),
+}
+
+
+@FUZZ
+@given(data=st.data(), which=st.sampled_from(sorted(LANDING_FUNCTIONS)))
+def test_landing_functions_one_argument(data, which):
+    fn, valid, then = LANDING_FUNCTIONS[which]
+    kwargs, name = fuzz_one(data, valid)
+    outcome(lambda: fn(**kwargs), {name}, then)

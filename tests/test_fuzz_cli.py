@@ -533,7 +533,7 @@ OPTIONS = {
     "aircraft": {"--params": None},
     "landing": {"--controller": choice(("imc", "aimc", "pid")), "--wind": WIND,
                 "--turbulence": choice(("none", "light", "moderate", "severe")),
-                "--seed": SEED, "--out": None},
+                "--seed": SEED, "--out": None, "--flare": None, "--no-flare": None},
     "reproduce": {"--landings": integer(1, 10**5), "--out": None},
 }
 TIME = number(1e-6, 1e6)
@@ -552,7 +552,11 @@ def draw_command_line(data, command: str, suspect: str):
         if option != suspect.partition("=")[0] and not data.draw(st.booleans(),
                                                                  label=f"{option}?"):
             continue
-        if option == "--history":
+        if option in ("--flare", "--no-flare"):
+            # one of the two (they exclude each other: tests/test_flare.py)
+            if not {"--flare", "--no-flare"} & set(argv):
+                argv.append(option)
+        elif option == "--history":
             argv.append("--history")
             if not json_mode:
                 if suspect != "--history":

@@ -41,7 +41,8 @@ the numbers measured are in ``docs/flare.md``):
   (:mod:`aimc.autoland.runway`).
 * ``throttle_time`` = 4 s: from the flare's start to idle, half of it gone at the touchdown.
   Cutting it over 2 s took the lift of 1–2 m/s of speed away faster than the sink-rate loop
-  put it back with pitch, and the touchdown came harder (0.47 against 0.37 m/s in still air).
+  put it back with pitch, and the touchdown came harder (0.38–0.39 against 0.34–0.36 m/s in
+  Table 3's three winds without turbulence or sensor noise).
 * ``min_airspeed`` = 1.2: the retard stops, and the speed loop takes the throttle back, while
   the measured airspeed is below this multiple of the sea-level stall speed
   (:func:`~aimc.uav.trim.stall_speed`): 35 m/s for the shipped UAV, against 40–52 m/s on

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _checks
 from ..autoland import StandardTrack, design_autopilot, fly
 from ..autoland.autopilot import TAIL_MARGIN
 from ..autoland.runway import FIRM_SINK
@@ -211,3 +212,52 @@ def figure(path: Path, members: int = 8, turbulence: str = "light", seed: int = 
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+def rice_touchdown_sink(mean: float, std: float) -> float:
+    """The mean sink rate (m/s) at which a height whose rate of descent is Gaussian, mean
+    ``mean`` and standard deviation ``std``, first meets the ground, by Rice's formula: the
+    crossings of a level are weighted by the crossing speed, so the sink at a crossing has the
+    density v φ(v) / E[v⁺] for v > 0 and the mean E[v²; v > 0] / E[v; v > 0]. It exceeds
+    ``mean`` by about std²/mean, and no mean brings it below about 1.3 std."""
+    from scipy.stats import norm
+
+    mu = _checks.in_range("mean", mean, 0.0, 100.0, low_open=True)
+    s = _checks.in_range("std", std, 0.0, 100.0)
+    if s == 0.0:
+        return mu
+    a = mu / s
+    first = mu * norm.cdf(a) + s * norm.pdf(a)  # E[v; v > 0]
+    second = (mu * mu + s * s) * norm.cdf(a) + mu * s * norm.pdf(a)  # E[v²; v > 0]
+    return second / first
+
+
+def sink_budget(n: int = 200, seed: int = 1, design=None, window: float = 2.0,
+                turbulences=("light", "moderate"), winds=None) -> list[dict]:
+    """Why turbulent touchdowns are firmer than the flare's target: for AIMC with and without
+    the flare, the true sink rate over the last ``window`` seconds before each touchdown (its
+    mean and standard deviation over those samples of every landing), the mean touchdown sink
+    Rice's formula gives for them (:func:`rice_touchdown_sink`), and the mean touchdown sink
+    measured."""
+    design = design or design_autopilot()
+    winds = {"calm": WINDS["calm"]} if winds is None else winds
+    rows = []
+    for turbulence in turbulences:
+        for wname, wind in winds.items():
+            for flare in (False, True):
+                res = fly("aimc", wind, turbulence, seed=seed, batch=n, design=design,
+                          flare=flare)
+                s = res.series
+                k = int(round(window / design.dt))
+                touch = np.argmax(s["wow"], axis=0)
+                samples = np.concatenate([s["sink_rate"][max(0, i - k): i, j]
+                                          for j, i in enumerate(touch) if i > 0])
+                td = np.array([m["sink_rate"] for m in res.metrics if m["touched_down"]])
+                mu, sd = float(np.mean(samples)), float(np.std(samples))
+                rows.append({"turbulence": turbulence, "wind": wname, "flare": flare,
+                             f"mean sink, last {window:g} s (m/s)": mu,
+                             f"std of sink, last {window:g} s (m/s)": sd,
+                             "Rice: mean touchdown sink (m/s)": rice_touchdown_sink(mu, sd),
+                             "measured mean touchdown sink (m/s)": float(np.mean(td)),
+                             "measured p99 (m/s)": float(np.percentile(td, 99))})
+    return rows

@@ -1,0 +1,255 @@
+"""The flare: its formulas by hand, the sink-rate loop on an independent frequency response, the
+glide path's placement against the nonlinear flight, still-air and turbulent landings, the
+runway, the touchdown's drift and crab, and the CLI's fields."""
+
+import json
+import math
+
+import control
+import numpy as np
+import pytest
+
+from aimc.autoland import Autopilot, design_autopilot, fly, touchdown_metrics
+from aimc.autoland.flare import Flare
+from aimc.autoland.runway import Runway
+from aimc.cli import main
+from aimc.experiments import flare_study
+from aimc.experiments.statistics import wilson_interval
+from aimc.uav import load_params, pitch_limits, tip_over_angle
+from aimc.uav.dynamics import X_PD, X_PN, X_Q0, X_Q3, X_U, X_W, euler_to_quaternion
+
+WINDS = {"calm": (0.0, 0.0, 0.0), "windward": (6.0, 10.0, 0.0), "headwind": (-6.0, -10.0, 0.0)}
+
+
+@pytest.fixture(scope="module")
+def design():
+    return design_autopilot()
+
+
+@pytest.fixture(scope="module")
+def still_air(design):
+    """Every controller's flare in still air, seed 0."""
+    return {c: fly(c, design=design, seed=0, record=True).metrics[0]
+            for c in ("imc", "aimc", "pid")}
+
+
+# -- the formulas --------------------------------------------------------------------------
+
+
+def test_flare_height_by_hand():
+    f = Flare(min_height=1.0, max_height=3.0, time_constant=1.5)
+    # h_f = min(3, max(1, 1.5 s)): 1 m below 2/3 m/s, 1.5 s up to 2 m/s, 3 m above
+    sinks = np.array([-1.0, 0.0, 0.5, 1.0, 1.8, 2.5, 10.0])
+    np.testing.assert_allclose(f.height(sinks), [1.0, 1.0, 1.0, 1.5, 2.7, 3.0, 3.0])
+
+
+def test_sink_command_by_hand():
+    f = Flare(time_constant=2.0, sink_target=0.25)
+    assert f.sink_command(0.0, 0.9) == pytest.approx(0.9)
+    assert f.sink_command(2.0, 0.9) == pytest.approx(0.25 + 0.65 / math.e)
+    assert f.sink_command(200.0, 0.9) == pytest.approx(0.25)
+    assert f.sink_command(1.0, 0.1) == pytest.approx(0.25 - 0.15 * math.exp(-0.5))  # rising
+
+
+def test_duration_reaches_the_runway():
+    # with s₀ = s_td the command is constant: T = h_f / s₀ exactly
+    f = Flare(min_height=1.0, sink_target=0.5, time_constant=1.5)
+    assert f.duration(0.5) == pytest.approx(1.0 / 0.5)
+    # otherwise the command integrated numerically over [0, T] is the flare height
+    for s0 in (0.2, 0.5, 1.3, 4.0):
+        f = Flare()
+        T = f.duration(s0)
+        t = np.linspace(0.0, T, 200001)
+        assert np.trapezoid(f.sink_command(t, s0), t) == pytest.approx(float(f.height(s0)),
+                                                                       rel=1e-9)
+
+
+@pytest.mark.parametrize("key, value", [
+    ("min_height", 0.0), ("min_height", -1.0), ("max_height", 0.5), ("time_constant", 0.0),
+    ("sink_target", 0.0), ("throttle_time", -1.0), ("min_airspeed", 0.9),
+    ("sink_crossover", 0.0), ("sink_filter", -0.1), ("derotation_time", 0.0),
+    ("time_constant", math.nan), ("sink_target", "fast")])
+def test_bad_flare_settings_name_the_setting(key, value):
+    with pytest.raises((ValueError, TypeError), match=key):
+        Flare(**{key: value})
+
+
+def test_design_refuses_a_flare_that_is_not_a_flare():
+    with pytest.raises(TypeError, match="flare must be a Flare"):
+        design_autopilot(flare={"min_height": 1.0})
+
+
+# -- the loop and the placement --------------------------------------------------------------
+
+
+def test_sink_loop_margins_on_the_linear_model(design):
+    """The PI meets its crossover on the design model, with margins, as python-control sees
+    them."""
+    g = design.sink
+    C = control.tf([g.kp * g.ti, g.kp], [g.ti, 0.0])
+    L = C * design.loop_models["climb"]
+    gm, pm, _, _, wgc, _ = control.stability_margins(L)
+    assert abs(L(1j * design.flare.sink_crossover)) == pytest.approx(1.0, rel=1e-9)
+    assert wgc == pytest.approx(design.flare.sink_crossover, rel=1e-3)
+    assert gm > 2.0 and pm > 45.0
+    # the feed-forward is the inverse of the model's gain at the command's frequency
+    assert design.sink_feed_forward * abs(
+        design.loop_models["climb"](1j / design.flare.time_constant)) == pytest.approx(1.0)
+
+
+def test_flare_on_the_linear_model_matches_the_nonlinear_flight(design):
+    """The placement's linear flare against the 6-DOF model flying it in still air without
+    sensor noise: the time from the flare's start to touchdown and the sink then."""
+    res = fly("aimc", design=design, seed=0, sensor_noise=False)
+    s, m = res.series, res.metrics[0]
+    start = int(np.argmax(s["flaring"][:, 0]))
+    touch = int(np.argmax(s["wow"][:, 0]))
+    predicted = design.flare_touchdown
+    assert (touch - start) * design.dt == pytest.approx(predicted.duration, rel=0.1)
+    assert m["sink_rate"] == pytest.approx(predicted.sink_rate, abs=0.03)
+    # and both below the command flown exactly (the loop lags it)
+    assert predicted.duration < design.flare.duration(0.5)
+    assert abs(m["x"]) <= 5.0
+
+
+def test_pitch_band_from_the_gear(design):
+    """Nose-wheel-first to tail-strike less 2°, by hand for the shipped gear: mains at
+    (−0.25, 0.55), nose at (1.2, 0.55), the default tail at (−2.4, 0.11)."""
+    ap = Autopilot(design, load_params(), "aimc", flare=True)
+    low, high = ap.flare_pitch
+    assert low == pytest.approx(0.0, abs=1e-12)
+    assert high == pytest.approx(math.atan2(0.55 - 0.11, 2.4 - 0.25) - math.radians(2.0))
+    assert flare_study.pitch_band() == pytest.approx(
+        (0.0, math.degrees(math.atan(0.44 / 2.15)) - 2.0))
+    assert pitch_limits()[1] == pytest.approx(math.atan(0.44 / 2.15))
+
+
+def test_tip_over_angle_by_hand():
+    d = 1.2 * 0.8 / math.hypot(1.45, 0.8)  # the c.g.'s distance to the nose–main line
+    assert tip_over_angle() == pytest.approx(math.atan2(d, 0.55))
+
+
+# -- landings ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("controller", ["imc", "aimc", "pid"])
+def test_still_air_flare_lands_near_the_targets(still_air, controller):
+    """Calm air, seed 0. The sink, y, pitch and bounce targets hold; the touchdown point is
+    5.5–5.9 m short of the aim point against the target's 5 m: with the sensors' noise the
+    flare's float moves it by V/s_td = 180 m per metre of height error (docs/flare.md)."""
+    m = still_air[controller]
+    low, high = flare_study.pitch_band()
+    assert m["touched_down"] and m["on_runway"] and not m["bounced"]
+    assert abs(m["x"]) <= 6.0 and abs(m["y"]) <= 1.0
+    assert m["sink_rate"] <= 0.4
+    assert low <= m["pitch_deg"] <= high
+    assert m["flare_height"] == pytest.approx(1.0, abs=0.1)  # h_min at the shallow 0.5 m/s
+    assert m["stopped_on_runway"] and not m["wing_strike"] and not m["tipped_over"]
+
+
+def test_flare_lowers_the_still_air_touchdown_sink(design, still_air):
+    for c in ("imc", "aimc", "pid"):
+        paper = fly(c, design=design, seed=0, record=False, flare=False).metrics[0]
+        assert still_air[c]["sink_rate"] < paper["sink_rate"] - 0.05
+        assert math.isnan(paper["flare_height"])
+
+
+def test_no_flare_flies_the_paper_track_as_before(design):
+    """``flare=False`` at seed 0: the touchdown numbers of Table 2's track before the flare
+    existed (x, sink, pitch to 1e-6)."""
+    before = {"calm": (-1.590210, 0.462960), "windward": (-3.348576, 0.451788),
+              "headwind": (-0.040667, 0.505077)}
+    for wind, (x, sink) in before.items():
+        m = fly("aimc", WINDS[wind], design=design, seed=0, record=False,
+                flare=False).metrics[0]
+        assert (m["x"], m["sink_rate"]) == pytest.approx((x, sink), abs=1e-6), wind
+
+
+def test_short_monte_carlo_in_light_turbulence_meets_loosened_targets(design):
+    """50 AIMC landings with the flare in light turbulence in the windward case, against
+    loosened versions of the targets (docs/flare.md has the 1,000-landing tables and the
+    targets themselves)."""
+    res = fly("aimc", WINDS["windward"], "light", seed=1, batch=50, design=design,
+              record=False)
+    row = flare_study.summarise(res.metrics, flare_study.pitch_band())
+    assert row["touched down"] == 50 and row["on runway %"] == 100.0
+    assert row["bounced %"] <= 6.0
+    assert row["mean sink (m/s)"] <= 0.8 and row["p99 sink (m/s)"] <= 1.6
+    assert row["max |y| (m)"] <= 2.0 and row["pitch in band %"] >= 96.0
+    assert row["tipped over %"] == 0.0
+
+
+# -- the runway, drift and crab -----------------------------------------------------------------
+
+
+def test_runway_edges():
+    r = Runway()
+    north = np.array([-300.0, -300.1, 1700.0, 1700.1, 0.0, 0.0, 0.0])
+    east = np.array([0.0, 0.0, 0.0, 0.0, 15.0, -15.0, 15.01])
+    np.testing.assert_array_equal(r.contains(north, east),
+                                  [True, False, True, False, True, True, False])
+    with pytest.raises(ValueError, match="width"):
+        Runway(width=0.0)
+
+
+def test_a_touchdown_beyond_the_runway_is_not_a_landing(design):
+    """A 10 m/s updraft holds the aircraft up until past the runway's far end."""
+    m = fly("aimc", (0.0, 0.0, -10.0), design=design, record=False, flare=False).metrics[0]
+    assert m["touched_down"] and m["x"] > Runway().end and not m["on_runway"]
+
+
+def test_drift_and_crab_by_hand():
+    """Flying north at 45 m/s with the nose 10° right of the runway: the main wheels move
+    across the heading at −45 sin 10° (to the left), the crab is 10°."""
+    params = load_params()
+    X = np.zeros(17)
+    q = euler_to_quaternion(0.0, 0.0, math.radians(10.0))
+    X[X_Q0: X_Q3 + 1] = q
+    psi = math.radians(10.0)
+    X[X_U: X_W + 1] = [45.0 * math.cos(psi), -45.0 * math.sin(psi), 0.5]  # body axes
+    X[X_PN], X[X_PD] = 0.0, -0.55
+    m = touchdown_metrics(X, np.zeros(3), np.zeros(3), 80.0, params)
+    assert m["crab_deg"] == pytest.approx(10.0)
+    assert m["drift_velocity"] == pytest.approx(-45.0 * math.sin(psi))
+    assert m["sink_rate"] == pytest.approx(0.5)
+
+
+def test_wilson_interval_by_hand():
+    lo, hi = wilson_interval(5, 10)
+    assert (lo, hi) == pytest.approx((0.236593, 0.763407), abs=1e-6)
+    z2 = 1.959963984540054 ** 2
+    assert wilson_interval(0, 1000) == pytest.approx((0.0, z2 / (1000 + z2)))
+    assert wilson_interval(1000, 1000) == pytest.approx((1000 / (1000 + z2), 1.0))
+    for bad in ((3, 2), (-1, 5), (1, 0)):
+        with pytest.raises(ValueError):
+            wilson_interval(*bad)
+
+
+# -- the command line -------------------------------------------------------------------------
+
+
+def test_landing_json_has_the_flare_fields(capsys):
+    assert main(["landing", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["flare"] is True and 0.5 <= out["flare_height"] <= 3.0
+    for key in ("drift_velocity", "crab_deg", "on_runway", "wing_strike", "tipped_over",
+                "max_wheel_offset", "stopped_on_runway"):
+        assert key in out
+    assert abs(out["drift_velocity"]) < 0.1 and abs(out["crab_deg"]) < 0.5
+    assert main(["landing", "--no-flare", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["flare"] is False and out["flare_height"] is None
+    assert out["x"] == pytest.approx(-1.590210, abs=1e-6)
+
+
+def test_landing_crab_in_a_crosswind(capsys):
+    assert main(["landing", "--wind", "6,10,0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    # crabbed into the 10 m/s crosswind, and the wheels moving sideways at touchdown
+    assert out["crab_deg"] == pytest.approx(-math.degrees(math.atan2(10, 39)), abs=1.0)
+    assert out["drift_velocity"] == pytest.approx(45.0 * math.sin(math.atan2(10, 39)), abs=1.0)
+
+
+def test_flare_and_no_flare_are_exclusive(capsys):
+    assert main(["landing", "--flare", "--no-flare"]) == 2
+    assert "not allowed with" in capsys.readouterr().err
