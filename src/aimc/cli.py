@@ -531,8 +531,8 @@ def cmd_landing(args) -> int:
         print(f"no touchdown within {ended}: the aircraft was still in the air when the run "
               f"ended{where}")
     else:
-        flared = (f"flare from {m['flare_height']:.2f} m; " if m['flare_height'] == m['flare_height']
-                  else "")
+        flared = (f"flare from {m['flare_height']:.2f} m; "
+                  if math.isfinite(m["flare_height"]) else "")
         rollout = (f"roll-out {m['rollout_distance']:.0f} m" if m.get("stopped", True)
                    else f"roll-out not finished: still rolling when the run ended at {ended}")
         print(f"touchdown at t = {m['time']:.2f} s: x = {m['x']:.2f} m, y = {m['y']:.2f} m from "

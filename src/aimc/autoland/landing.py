@@ -15,9 +15,10 @@ wheels' velocity across the aircraft's heading, positive to the right — the si
 touchdown puts on the gear) and ``crab_deg`` (heading minus the runway's, wrapped to ±180°).
 ``on_runway`` says whether every wheel touched within the runway (:mod:`aimc.autoland.runway`):
 a touchdown before the threshold or beyond a side is not a landing. ``flare_height`` is the
-wheels' measured height (m) when the flare began (nan without one, or if it never began). ``bounced`` is true if the wheels rise
-more than 5 cm off the runway after touchdown; ``rollout_distance`` is the distance from
-touchdown to where the ground speed falls below 0.5 m/s (nan if the run ends first);
+wheels' measured height (m) when the flare began (nan without one, or if it never began).
+``bounced`` is true if the wheels rise more than 5 cm off the runway after touchdown;
+``rollout_distance`` is the distance from touchdown to where the ground speed falls below
+0.5 m/s (nan if the run ends first);
 ``stopped_on_runway`` whether the main wheels were then on the runway. From touchdown to the
 end of the run, ``max_wheel_offset`` is the largest distance (m) of any wheel from the
 centreline, ``wing_strike`` whether a wing tip (0, ±span/2, 0 in body axes) reached the
@@ -44,9 +45,9 @@ from ..uav.aircraft import Aircraft
 from ..uav.dynamics import (
     C_ELEVATOR,
     C_THROTTLE,
+    X_P,
     X_PD,
     X_PE,
-    X_P,
     X_PN,
     X_Q,
     X_Q0,

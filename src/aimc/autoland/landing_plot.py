@@ -11,7 +11,8 @@ the track's) and the pitch (with the pitch command).
 ``to_pandas`` returns one row per landing from ``result.metrics`` (index ``member``), or, with
 ``series=True``, the time series of one member: a column ``t`` and one column per recorded
 series (``north, east, height, airspeed, ground_speed, sink_rate, pitch, bank, heading, q,
-q_cmd, theta_cmd, elevator, throttle, wow, sink_cmd, flaring``). pandas is optional (``pip install aimc[pandas]``).
+q_cmd, theta_cmd, elevator, throttle, wow, sink_cmd, flaring``). pandas is optional
+(``pip install aimc[pandas]``).
 """
 
 from __future__ import annotations

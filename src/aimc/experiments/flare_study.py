@@ -248,7 +248,7 @@ def sink_budget(n: int = 200, seed: int = 1, design=None, window: float = 2.0,
                 res = fly("aimc", wind, turbulence, seed=seed, batch=n, design=design,
                           flare=flare)
                 s = res.series
-                k = int(round(window / design.dt))
+                k = round(window / design.dt)
                 touch = np.argmax(s["wow"], axis=0)
                 samples = np.concatenate([s["sink_rate"][max(0, i - k): i, j]
                                           for j, i in enumerate(touch) if i > 0])
