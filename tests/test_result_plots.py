@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import aimc
-from aimc.autoland import LandingResult, fly, landing_plot
+from aimc.autoland import LandingResult, StandardTrack, fly, landing_plot
 from aimc.sim import result_plot
 
 
@@ -134,9 +134,13 @@ def test_landing_plot_draws_the_recorded_series(landing):
     h = _lines(ax_h)
     np.testing.assert_array_equal(h["height[0]"].get_xdata(), s["north"][:, 0])
     np.testing.assert_array_equal(h["height[0]"].get_ydata(), s["height"][:, 0])
-    # the track line is Table 2's: level at 100 m before the arrival point
+    # the track line is Table 2's moved back by the flare's shift: level at 100 m before the
+    # arrival point, then the steep descent
     x, y = h["track"].get_xdata(), h["track"].get_ydata()
-    assert x.min() == pytest.approx(s["north"].min()) and np.allclose(y[x < -3300], 100.0)
+    shift = landing.glide_path_shift
+    assert shift > 0.0
+    np.testing.assert_allclose(y, StandardTrack().height(x + shift))
+    assert x.min() == pytest.approx(s["north"].min()) and np.allclose(y[x < -3300 - shift], 100.0)
     for ax, key in ((ax_v, "airspeed"), (ax_v, "ground_speed"), (ax_sink, "sink_rate"),
                     (ax_pitch, "pitch"), (ax_pitch, "theta_cmd")):
         line = _lines(ax)[f"{key}[0]"]

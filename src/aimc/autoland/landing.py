@@ -82,7 +82,8 @@ RECORDED = ("north", "east", "height", "airspeed", "ground_speed", "sink_rate", 
 @dataclass
 class LandingResult:
     """Touchdown metrics (one dict per aircraft), the final states (N, 17) and, when recorded,
-    the time series."""
+    the time series; ``glide_path_shift`` (m) is how far the glide path was moved back for the
+    flare (0 on Table 2's track)."""
 
     metrics: list[dict]
     final_state: np.ndarray | None = None
@@ -90,6 +91,7 @@ class LandingResult:
     series: dict = field(default_factory=dict)
     controller: str = ""
     wind: tuple = (0.0, 0.0, 0.0)
+    glide_path_shift: float = 0.0
 
     def plot(self, *, members: int = 10, track: StandardTrack | None = None):
         """Height against the track, speeds, sink rate and pitch as a matplotlib Figure
@@ -384,7 +386,7 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
             break
     result = LandingResult(metrics=[watch.result(i) for i in range(N)],
                            final_state=ac.X.copy(), controller=controller,
-                           wind=tuple(wind.tolist()))
+                           wind=tuple(wind.tolist()), glide_path_shift=ap.shift)
     if rec is not None:
         result.series = rec.arrays()
         result.t = np.arange(1, len(result.series["north"]) + 1) * design.dt

@@ -62,7 +62,8 @@ def plot(result: LandingResult, *, members: int = 10,
     members : int
         For a batch, how many aircraft to draw (the first ones; default 10).
     track : StandardTrack, optional
-        The track flown (default: Table 2's).
+        The track flown (default: Table 2's), drawn moved back by the result's
+        ``glide_path_shift`` when the landing flared.
 
     Returns
     -------
@@ -96,7 +97,8 @@ def plot(result: LandingResult, *, members: int = 10,
                   gid=f"airspeed[{i}]", **thin)
         ax_v.plot(t, s["ground_speed"][:, i], color="C1", label=hide + "ground speed",
                   gid=f"ground_speed[{i}]", **thin)
-        ax_sink.plot(t, track.sink_rate(s["north"][:, i]), "k--", lw=1.0,
+        ax_sink.plot(t, track.sink_rate(s["north"][:, i] + result.glide_path_shift), "k--",
+                     lw=1.0,
                      label=hide + "track", gid=f"track_sink[{i}]")
         ax_sink.plot(t, s["sink_rate"][:, i], color="C0", label=hide + "sink rate",
                      gid=f"sink_rate[{i}]", **thin)
@@ -106,7 +108,8 @@ def plot(result: LandingResult, *, members: int = 10,
                       gid=f"pitch[{i}]", **thin)
     north = s["north"][:, :shown]
     x = np.linspace(north.min(), north.max(), 400)
-    ax_h.plot(x, track.height(x), "k--", lw=1.0, label="track", gid="track")
+    shift = result.glide_path_shift  # the flare's (0 on Table 2's track)
+    ax_h.plot(x, track.height(x + shift), "k--", lw=1.0, label="track", gid="track")
     ax_h.set(xlabel="north of the aim point (m)", ylabel="height (m)")
     ax_v.set(xlabel="time (s)", ylabel="speed (m/s)")
     ax_sink.set(xlabel="time (s)", ylabel="sink rate (m/s)")

@@ -48,7 +48,8 @@ def run(factors=FACTORS, wind=(0.0, 0.0, 0.0), seed: int = 0) -> list[dict]:
         p = scaled(params, k)
         truth = true_gain(p, w)
         for ctrl in CONTROLLERS:
-            m = fly(ctrl, wind, params=p, design=design, seed=seed, record=False).metrics[0]
+            m = fly(ctrl, wind, params=p, design=design, seed=seed, record=False,
+                    flare=False).metrics[0]
             rows.append({
                 "elevator k": k, "method": ctrl.upper(),
                 "x (m)": m.get("x", math.nan), "sink (m/s)": m.get("sink_rate", math.nan),
@@ -103,7 +104,7 @@ def time_series_figure(path: Path, k: float = 0.6, wind=(0.0, 0.0, 0.0)) -> Path
     p = scaled(params, k)
     fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
     for ctrl, color in (("imc", "tab:red"), ("aimc", "tab:blue")):
-        res = fly(ctrl, wind, params=p, design=design)
+        res = fly(ctrl, wind, params=p, design=design, flare=False)
         s, t = res.series, res.t
         sel = (t > 40.0) & (s["wow"][:, 0] == 0)
         track = StandardTrack().height(s["north"][:, 0])

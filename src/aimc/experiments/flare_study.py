@@ -165,8 +165,8 @@ def targets(rows: list[dict], controllers=("AIMC",)) -> list[dict]:
 def figure(path: Path, members: int = 8, turbulence: str = "light", seed: int = 1,
            wind=(0.0, 0.0, 0.0), design=None) -> Path:
     """The flare against the paper's track: height, sink rate and pitch against the distance
-    from the aim point for ``members`` AIMC landings (the same seeds with and without the
-    flare)."""
+    from the aim point for ``members`` AIMC landings in turbulence (the same seeds with and
+    without the flare) and, in black, one in still air."""
     import matplotlib.pyplot as plt
 
     design = design or design_autopilot()
@@ -174,21 +174,22 @@ def figure(path: Path, members: int = 8, turbulence: str = "light", seed: int = 
     path.parent.mkdir(parents=True, exist_ok=True)
     fig, axes = plt.subplots(3, 2, figsize=(10, 7.5), sharex=True, sharey="row")
     for col, flare in enumerate((False, True)):
-        res = fly("aimc", wind, turbulence, seed=seed, batch=members, design=design,
-                  flare=flare)
-        s = res.series
-        for k in range(members):
-            air = ~s["wow"][:, k].astype(bool)
-            last = int(np.argmin(air)) if not air.all() else len(air)
-            sl = slice(max(0, last - 400), last + 25)  # the last 8 s and half a second after
-            x = s["north"][sl, k]
-            axes[0, col].plot(x, s["height"][sl, k], lw=0.8)
-            axes[1, col].plot(x, s["sink_rate"][sl, k], lw=0.6)
-            axes[2, col].plot(x, s["pitch"][sl, k], lw=0.8)
+        turbulent = fly("aimc", wind, turbulence, seed=seed, batch=members, design=design,
+                        flare=flare)
+        calm = fly("aimc", wind, "none", seed=seed, design=design, flare=flare)
+        for res, style in ((turbulent, {"lw": 0.7}), (calm, {"lw": 1.6, "color": "k"})):
+            s = res.series
+            for k in range(s["north"].shape[1]):
+                air = ~s["wow"][:, k].astype(bool)
+                last = int(np.argmin(air)) if not air.all() else len(air)
+                sl = slice(max(0, last - 400), last + 25)  # the last 8 s, half a second after
+                x = s["north"][sl, k]
+                axes[0, col].plot(x, s["height"][sl, k], **style)
+                axes[1, col].plot(x, s["sink_rate"][sl, k], **style)
+                axes[2, col].plot(x, s["pitch"][sl, k], **style)
         xs = np.linspace(-360.0, 100.0, 200)
         track = StandardTrack()
-        shift = (design.flare.glide_path_offset(track.shallow_sink, track.ground_speed)
-                 if flare else 0.0)
+        shift = design.flare_touchdown.offset if flare else 0.0
         axes[0, col].plot(xs, track.height(xs + shift), "k:", lw=1.0,
                           label="glide path")
         axes[0, col].set_title(("with the flare" if flare else "Table 2's track, no flare")
@@ -201,7 +202,8 @@ def figure(path: Path, members: int = 8, turbulence: str = "light", seed: int = 
     for ax in axes.flat:
         ax.grid(alpha=0.3)
         ax.axvline(0.0, color="k", lw=0.6)
-    axes[0, 0].set_ylim(-0.2, 4.0)
+    axes[0, 0].set_xlim(-250.0, 100.0)
+    axes[0, 0].set_ylim(-0.1, 2.5)
     axes[1, 0].set_ylim(-0.5, 2.0)
     axes[0, 0].set_ylabel("main-wheel height (m)")
     axes[1, 0].set_ylabel("sink rate (m/s)")
