@@ -28,8 +28,8 @@ def design():
 
 @pytest.fixture(scope="module")
 def still_air(design):
-    """Every controller's flare in still air, seed 0."""
-    return {c: fly(c, design=design, seed=0, record=True).metrics[0]
+    """Every controller's flare in still air, ten seeds of sensor noise (0–9)."""
+    return {c: fly(c, design=design, seed=0, batch=10, record=False).metrics
             for c in ("imc", "aimc", "pid")}
 
 
@@ -134,24 +134,28 @@ def test_tip_over_angle_by_hand():
 
 @pytest.mark.parametrize("controller", ["imc", "aimc", "pid"])
 def test_still_air_flare_lands_near_the_targets(still_air, controller):
-    """Calm air, seed 0. The sink, y, pitch and bounce targets hold; the touchdown point is
-    5.5–5.9 m short of the aim point against the target's 5 m: with the sensors' noise the
-    flare's float moves it by V/s_td = 180 m per metre of height error (docs/flare.md)."""
-    m = still_air[controller]
+    """Calm air, ten seeds. The sink, y, pitch and bounce targets hold in every landing; the
+    touchdown point is within 5 m of the aim point in the median, but not in every landing
+    (up to 14 m short): with the sensors' noise the flare's duration varies by about 0.15 s,
+    7 m at 45 m/s (docs/flare.md)."""
+    ms = still_air[controller]
     low, high = flare_study.pitch_band()
-    assert m["touched_down"] and m["on_runway"] and not m["bounced"]
-    assert abs(m["x"]) <= 6.0 and abs(m["y"]) <= 1.0
-    assert m["sink_rate"] <= 0.4
-    assert low <= m["pitch_deg"] <= high
-    assert m["flare_height"] == pytest.approx(1.0, abs=0.1)  # h_min at the shallow 0.5 m/s
-    assert m["stopped_on_runway"] and not m["wing_strike"] and not m["tipped_over"]
+    x = np.array([m["x"] for m in ms])
+    assert all(m["touched_down"] and m["on_runway"] and not m["bounced"] for m in ms)
+    assert np.median(np.abs(x)) <= 5.0 and np.max(np.abs(x)) <= 15.0
+    for m in ms:
+        assert abs(m["y"]) <= 1.0 and m["sink_rate"] <= 0.4
+        assert low <= m["pitch_deg"] <= high
+        assert m["flare_height"] == pytest.approx(1.0, abs=0.1)  # h_min at 0.5 m/s
+        assert m["stopped_on_runway"] and not m["wing_strike"] and not m["tipped_over"]
 
 
 def test_flare_lowers_the_still_air_touchdown_sink(design, still_air):
     for c in ("imc", "aimc", "pid"):
-        paper = fly(c, design=design, seed=0, record=False, flare=False).metrics[0]
-        assert still_air[c]["sink_rate"] < paper["sink_rate"] - 0.05
-        assert math.isnan(paper["flare_height"])
+        paper = fly(c, design=design, seed=0, batch=10, record=False, flare=False).metrics
+        flared = [m["sink_rate"] for m in still_air[c]]
+        assert np.mean(flared) < np.mean([m["sink_rate"] for m in paper]) - 0.05
+        assert all(math.isnan(m["flare_height"]) for m in paper)
 
 
 def test_no_flare_flies_the_paper_track_as_before(design):

@@ -14,9 +14,10 @@ to the sink-rate loop::
     −s_cmd(t) − ḣ ─PI→ θ_cmd          s_cmd from the sink at the flare's start to s_td
     throttle: from its value at the flare's start to idle over ``throttle_time``
 
-The wheels' height comes from the altimeter (``agl``) while it has a reading, else from the
-height sensor; the switch is bumpless (the sink-rate PI tracks the pitch command until the flare
-starts).
+With the flare the wheels' height, for the height loop as for the flare, comes from the
+altimeter (``agl``, 0.02 m of noise against the height sensor's 0.05 m) while it has a reading
+(below 40 m), else from the height sensor; the sink-rate PI tracks the pitch command until the
+flare starts, so that it takes over without a bump.
 
 Lateral, in the air: cross-track error ─P→ course command; course error ─PI→ bank command;
 bank error ─PID→ aileron; rudder: yaw damper on washed-out yaw rate.
@@ -329,7 +330,11 @@ class Autopilot:
         seg_ff = np.where(x < self.track.arrival, self.theta_ff["level"],
                           np.where(x < self.track.shallow_start, self.theta_ff["steep"],
                                    self.theta_ff["shallow"]))
-        theta_air = (seg_ff + self.height.advance(h_track, self.wheel_height(m))
+        h_meas = self.wheel_height(m)
+        if self.flare is not None:
+            agl = m["agl"]
+            h_meas = np.where(np.isfinite(agl), self.wheel_height(m, agl), h_meas)
+        theta_air = (seg_ff + self.height.advance(h_track, h_meas)
                      + self.k_sink * m["vd"])  # −kp td dh/dt with dh/dt = −vd
         v_meas = np.where(air, m["ground_speed"], self.track.ground_speed)
         thr_air = self.throttle_ff + self.speed.advance(self._ground_speed, v_meas)
