@@ -58,8 +58,8 @@ the numbers measured are in ``docs/flare.md``):
   of white noise at 50 Hz falls to about 0.03 m/s); the lag is in the loop model.
 * ``derotation_time`` = 0.15 s: after touchdown the pitch command comes down to the ground
   attitude in this time (Table 2's track keeps 0.5 s). Landing slower and softer, the aircraft
-  keeps more of its lift at touchdown, and with 0.5 s 10–15 % of the light-turbulence
-  landings left the runway again by more than 5 cm; with 0.15 s 0.5–1.5 %.
+  keeps more of its lift at touchdown, and with 0.5 s 10–13 % of the light-turbulence
+  landings left the runway again by more than 5 cm; with 0.15 s 0.5–1 %.
 """
 
 from __future__ import annotations
