@@ -51,8 +51,6 @@ from ..uav.dynamics import (
     X_PN,
     X_Q,
     X_Q0,
-    X_Q1,
-    X_Q2,
     X_Q3,
     X_R,
     X_U,
@@ -239,19 +237,19 @@ class _Touchdowns:
         of the aircraft on the ground, and where they slowed below :data:`STOP_SPEED`."""
         if not self.touched.any():
             return
-        wheels = _points_ned(X, self.wheels)
-        offset = np.max(np.abs(wheels[:, :, 1]), axis=1)
+        R = rotation_matrices(X[:, X_Q0: X_Q3 + 1])
+        east = X[:, None, X_PE] + R[:, 1, :] @ self.wheels.T  # (N, 3 wheels)
+        offset = np.max(np.abs(east), axis=1)
         self.max_offset = np.where(self.touched, np.maximum(self.max_offset, offset),
                                    self.max_offset)
-        tips = _points_ned(X, self.tips)
-        self.wing_strike |= self.touched & (np.max(tips[:, :, 2], axis=1) >= 0.0)
-        bank = np.arctan2(2 * (X[:, X_Q0] * X[:, X_Q1] + X[:, X_Q2] * X[:, X_Q3]),
-                          1 - 2 * (X[:, X_Q1] ** 2 + X[:, X_Q2] ** 2))
+        tip_down = X[:, None, X_PD] + R[:, 2, :] @ self.tips.T  # NED z of the two tips
+        self.wing_strike |= self.touched & (np.max(tip_down, axis=1) >= 0.0)
+        bank = np.arctan2(R[:, 2, 1], R[:, 2, 2])
         self.tipped |= self.touched & (np.abs(bank) >= self.tip_angle)
         stop = self.touched & np.isnan(self.stopped_at) & (ground_speed < STOP_SPEED)
         if stop.any():
             self.stopped_at[stop] = X[stop, X_PN]
-            mains = wheels[stop, 1:]
+            mains = _points_ned(X[stop], self.wheels[1:])
             self.stopped_on_runway[stop] = np.all(
                 self.runway.contains(mains[..., 0], mains[..., 1]), axis=1)
 
