@@ -319,7 +319,7 @@ def test_turbulence_monte_carlo_rows(design):
         assert r["mean sink (m/s)"] == pytest.approx(np.mean(sink), rel=1e-12)
         assert r["max sink (m/s)"] == pytest.approx(max(sink), rel=1e-12)
         assert r["bounced %"] == pytest.approx(50.0 * sum(m["bounced"] for m in ms))
-        assert r["p95 |x| (m)"] == pytest.approx(
+        assert r["p95 abs x (m)"] == pytest.approx(
             np.percentile([abs(m["x"]) for m in ms], 95), rel=1e-12)
         np.testing.assert_array_equal(points[ctrl, wind, flare][1], sink)
 

@@ -179,7 +179,7 @@ def test_short_monte_carlo_in_light_turbulence_meets_loosened_targets(design):
     assert row["touched down"] == 50 and row["on runway %"] == 100.0
     assert row["bounced %"] <= 6.0
     assert row["mean sink (m/s)"] <= 0.8 and row["p99 sink (m/s)"] <= 1.6
-    assert row["max |y| (m)"] <= 2.0 and row["pitch in band %"] >= 96.0
+    assert row["max abs y (m)"] <= 2.0 and row["pitch in band %"] >= 96.0
     assert row["tipped over %"] == 0.0
 
 
