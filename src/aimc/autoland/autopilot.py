@@ -30,9 +30,11 @@ ground the wheels' side friction and the rudder, now steering the heading onto t
 straighten the aircraft.
 
 On the ground (from the first weight-on-wheels): throttle idle, the pitch command ramps to −1°
-(nose wheel pressed down, lift off the wing) over 0.5 s, then the elevator goes neutral; brakes
-on after 1 s, ailerons hold the wings level, and the nose wheel and the rudder steer the heading
-toward the centreline.
+(nose wheel pressed down, lift off the wing) over 0.5 s (the flare's ``derotation_time``,
+0.15 s, with the flare), then the elevator goes neutral; brakes on after 1 s; the ailerons hold
+the wings level with the roll loop's gains scheduled on dynamic pressure and an integral
+against the crosswind's rolling moment; the nose wheel and the rudder steer the heading toward
+the centreline.
 
 The feed-forward terms come from still-air trims at the track's ground speed (as airspeed):
 δe_ff, δT_ff and the steep segment's θ_ff from the design's landing condition (the track's steep
@@ -284,13 +286,12 @@ class Autopilot:
         return (h - self.main_x * np.sin(m["theta"])
                 - self.main_z * np.cos(m["theta"]) * np.cos(m["phi"]))
 
-    def _flare(self, m: dict, x_track: np.ndarray, air: np.ndarray, theta_air: np.ndarray,
-               thr_air: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The pitch command and throttle with the flare: who starts it this period, the
+    def _flare(self, m: dict, h: np.ndarray, x_track: np.ndarray, air: np.ndarray,
+               theta_air: np.ndarray, thr_air: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The pitch command and throttle with the flare, from the measurements, the wheels'
+        height ``h`` and the position along the track: who starts it this period, the
         sink-rate loop for those in it (:mod:`aimc.autoland.flare`)."""
         fl, dt = self.flare, self.dt
-        agl = m["agl"]
-        h = self.wheel_height(m, np.where(np.isfinite(agl), agl, m["height"]))
         self._sink_f += self._sink_a * (m["vd"] - self._sink_f)
         sink = self._sink_f
         self.sink_cmd = sink
@@ -349,7 +350,7 @@ class Autopilot:
         v_meas = np.where(air, m["ground_speed"], self.track.ground_speed)
         thr_air = self.throttle_ff + self.speed.advance(self._ground_speed, v_meas)
         if self.flare is not None:
-            theta_air, thr_air = self._flare(m, x, air, theta_air, thr_air)
+            theta_air, thr_air = self._flare(m, h_meas, x, air, theta_air, thr_air)
         self._thr = thr_air
         ramp = _limit(self.t_ground / self._derotation, 0.0, 1.0)
         theta_ground = self.theta_touch + (THETA_GROUND - self.theta_touch) * ramp
