@@ -37,8 +37,9 @@ def pitch_band(params=None) -> tuple[float, float]:
 
 
 def summarise(metrics: list[dict], band: tuple[float, float]) -> dict:
-    """One cell's touchdown statistics (rates in %, with the Wilson 95 % interval of the
-    bounce rate)."""
+    """One cell's touchdown statistics: the landings and how many touched down within the run's
+    time limit, then rates in % and statistics over those that touched down (the Wilson 95 %
+    interval of the bounce rate with them)."""
     n = len(metrics)
     ms = [m for m in metrics if m["touched_down"]]
     k = len(ms)
