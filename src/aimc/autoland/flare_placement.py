@@ -63,7 +63,7 @@ def flare_touchdown(A: np.ndarray, B: np.ndarray, *, elevator_tau: float, engine
         _named(control.tf([1.0], [engine_tau, 1.0]), "thr", "dT", "engine"),
         _named(inner, "eq", "u", "inner"),
         _named(pitch, "eth", "qc", "pitch"),
-        _named(control.tf([sink.kp * sink.ti, sink.kp], [sink.ti, 0.0]), "es", "thpi", "sink"),
+        _named(sink.to_tf(), "es", "thpi", "sink"),
         _named(control.tf([1.0], [flare.sink_filter, 1.0]), "hd", "hdf", "filter"),
         control.summing_junction(inputs=["qc", "-q"], output="eq", name="q_error"),
         control.summing_junction(inputs=["thc", "-th"], output="eth", name="theta_error"),

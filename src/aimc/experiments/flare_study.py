@@ -27,6 +27,12 @@ CONTROLLERS = ("imc", "aimc", "pid")
 #: Wheels within this distance (m) of the centreline through the roll-out count as kept on the
 #: runway's centre.
 CENTRELINE = 10.0
+#: The statistics of :func:`summarise` after the counts (nan for a cell without touchdowns).
+_SUMMARY = ("on runway %", "bounced %", "bounce 95 % interval", "mean sink (m/s)",
+            "p99 sink (m/s)", "max sink (m/s)", "firm %", "mean x (m)", "p95 abs x (m)",
+            "max abs y (m)", "pitch min (°)", "pitch max (°)", "pitch in band %",
+            "mean abs drift (m/s)", "wing-tip strike %", "tipped over %",
+            "stopped within 10 m of the centreline %")
 
 
 def pitch_band(params=None) -> tuple[float, float]:
@@ -43,36 +49,40 @@ def summarise(metrics: list[dict], band: tuple[float, float]) -> dict:
     n = len(metrics)
     ms = [m for m in metrics if m["touched_down"]]
     k = len(ms)
+    if not k:
+        return {"landings": n, "touched down": 0,
+                **{key: "nan–nan" if key.endswith("interval") else math.nan for key in _SUMMARY}}
 
     def col(key):
         return np.array([m[key] for m in ms], dtype=float)
 
+    def rate(flags):
+        return 100.0 * float(np.mean(flags))
+
     sink, x, y, pitch = col("sink_rate"), col("x"), col("y"), col("pitch_deg")
     bounced = int(sum(m["bounced"] for m in ms))
-    lo, hi = wilson_interval(bounced, max(k, 1)) if k else (math.nan, math.nan)
-    kept = [m["stopped_on_runway"] and m["max_wheel_offset"] <= CENTRELINE for m in ms]
-    row = {
+    lo, hi = wilson_interval(bounced, k)
+    return {
         "landings": n, "touched down": k,
-        "on runway %": 100.0 * np.mean([m["on_runway"] for m in ms]) if k else math.nan,
-        "bounced %": 100.0 * bounced / k if k else math.nan,
+        "on runway %": rate([m["on_runway"] for m in ms]),
+        "bounced %": 100.0 * bounced / k,
         "bounce 95 % interval": f"{100 * lo:.2f}–{100 * hi:.2f}",
-        "mean sink (m/s)": float(np.mean(sink)) if k else math.nan,
-        "p99 sink (m/s)": float(np.percentile(sink, 99)) if k else math.nan,
-        "max sink (m/s)": float(np.max(sink)) if k else math.nan,
-        "firm %": 100.0 * float(np.mean(sink > FIRM_SINK)) if k else math.nan,
-        "mean x (m)": float(np.mean(x)) if k else math.nan,
-        "p95 abs x (m)": float(np.percentile(np.abs(x), 95)) if k else math.nan,
-        "max abs y (m)": float(np.max(np.abs(y))) if k else math.nan,
-        "pitch min (°)": float(pitch.min()) if k else math.nan,
-        "pitch max (°)": float(pitch.max()) if k else math.nan,
-        "pitch in band %": (100.0 * float(np.mean((pitch >= band[0]) & (pitch <= band[1])))
-                            if k else math.nan),
-        "mean abs drift (m/s)": float(np.mean(np.abs(col("drift_velocity")))) if k else math.nan,
-        "wing-tip strike %": 100.0 * np.mean([m["wing_strike"] for m in ms]) if k else math.nan,
-        "tipped over %": 100.0 * np.mean([m["tipped_over"] for m in ms]) if k else math.nan,
-        "stopped within 10 m of the centreline %": 100.0 * np.mean(kept) if k else math.nan,
+        "mean sink (m/s)": float(np.mean(sink)),
+        "p99 sink (m/s)": float(np.percentile(sink, 99)),
+        "max sink (m/s)": float(np.max(sink)),
+        "firm %": rate(sink > FIRM_SINK),
+        "mean x (m)": float(np.mean(x)),
+        "p95 abs x (m)": float(np.percentile(np.abs(x), 95)),
+        "max abs y (m)": float(np.max(np.abs(y))),
+        "pitch min (°)": float(pitch.min()),
+        "pitch max (°)": float(pitch.max()),
+        "pitch in band %": rate((pitch >= band[0]) & (pitch <= band[1])),
+        "mean abs drift (m/s)": float(np.mean(np.abs(col("drift_velocity")))),
+        "wing-tip strike %": rate([m["wing_strike"] for m in ms]),
+        "tipped over %": rate([m["tipped_over"] for m in ms]),
+        "stopped within 10 m of the centreline %": rate(
+            [m["stopped_on_runway"] and m["max_wheel_offset"] <= CENTRELINE for m in ms]),
     }
-    return row
 
 
 def monte_carlo(n: int = 200, turbulence: str = "light", seed: int = 1,

@@ -281,19 +281,35 @@ def _aerodynamics(P, S, b, c, c0, rho, ur, vr, wr, va, alpha, p, q, r, de, da, d
 
 
 @njit(cache=True, inline="always")
+def _contact_velocity(R, rx, ry, rz, u, v, w, p, q, r):
+    """NED velocity (m/s) of the body point (rx, ry, rz) (m) of an aircraft with rotation R
+    (:func:`dcm`), body velocity (u, v, w) and rates (p, q, r): v + ω × r, then R (v + ω × r)."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    vcx = u + q * rz - r * ry
+    vcy = v + r * rx - p * rz
+    vcz = w + p * ry - q * rx
+    return (r00 * vcx + r01 * vcy + r02 * vcz, r10 * vcx + r11 * vcy + r12 * vcz,
+            r20 * vcx + r21 * vcy + r22 * vcz)
+
+
+@njit(cache=True, inline="always")
+def _body_load(R, rx, ry, rz, fn, fe, fd):
+    """Force (N) and moment (N m) in body axes of the NED force (fn, fe, fd) acting at the body
+    point (rx, ry, rz): F = Rᵀ F_NED and r × F."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    gx = r00 * fn + r10 * fe + r20 * fd
+    gy = r01 * fn + r11 * fe + r21 * fd
+    gz = r02 * fn + r12 * fe + r22 * fd
+    return gx, gy, gz, ry * gz - rz * gy, rz * gx - rx * gz, rx * gy - ry * gx
+
+
+@njit(cache=True, inline="always")
 def _wheel(P, C, k, i, rx, ry, rz, depth, R, u, v, w, p, q, r, cx_h, cy_h, steer_limit, slip2):
     """Force (N) and moment (N m) in body axes of landing-gear leg i (0 the nose wheel, 1 and 2
     the mains) at (rx, ry, rz) (m, body axes), ``depth`` > 0 (m) into the runway, for aircraft
     k under commands C (brake, nose-wheel steering), rotation R (:func:`dcm`), velocity
     (u, v, w), rates (p, q, r) and heading (cx_h, cy_h) on the ground."""
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
-    # contact velocity: body, then NED
-    vcx = u + q * rz - r * ry
-    vcy = v + r * rx - p * rz
-    vcz = w + p * ry - q * rx
-    vn = r00 * vcx + r01 * vcy + r02 * vcz
-    ve = r10 * vcx + r11 * vcy + r12 * vcz
-    vd = r20 * vcx + r21 * vcy + r22 * vcz
+    vn, ve, vd = _contact_velocity(R, rx, ry, rz, u, v, w, p, q, r)
     k_s, c_s = (P[P_KNOSE], P[P_CNOSE]) if i == 0 else (P[P_KMAIN], P[P_CMAIN])
     fn = max(0.0, k_s * depth + c_s * vd)
     wx, wy = cx_h, cy_h  # the wheel's rolling direction on the ground
@@ -307,13 +323,7 @@ def _wheel(P, C, k, i, rx, ry, rz, depth, R, u, v, w, p, q, r, cx_h, cy_h, steer
     mu_x = P[P_MU_ROLL] + (P[P_MU_BRAKE] * brake if i > 0 else 0.0)
     f_roll = -mu_x * fn * v_roll / math.sqrt(v_roll * v_roll + slip2)
     f_side = -P[P_MU_SIDE] * fn * v_side / math.sqrt(v_side * v_side + slip2)
-    fnn = f_roll * wx - f_side * wy
-    fne = f_roll * wy + f_side * wx
-    fnd = -fn
-    gx = r00 * fnn + r10 * fne + r20 * fnd  # Rᵀ F_NED
-    gy = r01 * fnn + r11 * fne + r21 * fnd
-    gz = r02 * fnn + r12 * fne + r22 * fnd
-    return gx, gy, gz, ry * gz - rz * gy, rz * gx - rx * gz, rx * gy - ry * gx
+    return _body_load(R, rx, ry, rz, f_roll * wx - f_side * wy, f_roll * wy + f_side * wx, -fn)
 
 
 @njit(cache=True, inline="always")
@@ -321,22 +331,10 @@ def _skid(P, rx, ry, rz, depth, R, u, v, w, p, q, r, slip2):
     """Force (N) and moment (N m) in body axes of the tail skid at (rx, ry, rz) (m, body axes),
     ``depth`` > 0 (m) into the runway: the main gear's spring and damper, and side friction
     against the sliding velocity in the ground plane, ``−μ_side F_n v/√(|v|² + v_s²)``."""
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
-    vcx = u + q * rz - r * ry
-    vcy = v + r * rx - p * rz
-    vcz = w + p * ry - q * rx
-    vn = r00 * vcx + r01 * vcy + r02 * vcz
-    ve = r10 * vcx + r11 * vcy + r12 * vcz
-    vd = r20 * vcx + r21 * vcy + r22 * vcz
+    vn, ve, vd = _contact_velocity(R, rx, ry, rz, u, v, w, p, q, r)
     fn = max(0.0, P[P_KMAIN] * depth + P[P_CMAIN] * vd)
     f = -P[P_MU_SIDE] * fn / math.sqrt(vn * vn + ve * ve + slip2)
-    fnn = f * vn
-    fne = f * ve
-    fnd = -fn
-    gx = r00 * fnn + r10 * fne + r20 * fnd  # Rᵀ F_NED
-    gy = r01 * fnn + r11 * fne + r21 * fnd
-    gz = r02 * fnn + r12 * fne + r22 * fnd
-    return gx, gy, gz, ry * gz - rz * gy, rz * gx - rx * gz, rx * gy - ry * gx
+    return _body_load(R, rx, ry, rz, f * vn, f * ve, -fn)
 
 
 @njit(cache=True, inline="always")
