@@ -274,6 +274,21 @@ def test_batch_members_fly_as_single_runs(design):
                                                       abs=1e-9)
 
 
+def test_members_with_their_own_seed_and_wind_fly_as_single_runs(design):
+    """A member's landing depends on its own seed and wind, not on its batch: bit for bit."""
+    winds = np.array([[6.0, 10.0, 0.0], [-6.0, -10.0, 0.0], [6.0, 10.0, 0.0]])
+    seeds = np.array([31, 2**62, 5])
+    batch = fly("aimc", winds, "light", seed=seeds, batch=3, design=design, record=False)
+    assert batch.wind == tuple(map(tuple, winds.tolist()))
+    for k in (1, 2):
+        single = fly("aimc", winds[k], "light", seed=int(seeds[k]), design=design,
+                     record=False).metrics[0]
+        assert single["touched_down"]
+        for key, value in single.items():
+            assert batch.metrics[k][key] == value or (value != value and
+                                                      batch.metrics[k][key] != value), key
+
+
 def test_fly_rejects_bad_arguments(design):
     with pytest.raises(ValueError, match="controller must be one of"):
         fly("lqr", design=design)
@@ -281,6 +296,10 @@ def test_fly_rejects_bad_arguments(design):
         fly("aimc", turbulence="gale", design=design)
     with pytest.raises(ValueError, match="wind must be a NED vector of 3"):
         fly("aimc", wind=(1.0, 2.0), design=design)
+    with pytest.raises(ValueError, match=r"one per member, shape \(2, 3\); got shape \(3, 3\)"):
+        fly("aimc", wind=np.zeros((3, 3)), batch=2, design=design)
+    with pytest.raises(ValueError, match=r"seed must be an integer or one integer per member"):
+        fly("aimc", seed=[1, 2, 3], batch=2, design=design)
     with pytest.raises(ValueError, match="wind"):
         fly("aimc", wind=(np.nan, 0.0, 0.0), design=design)
     with pytest.raises(ValueError, match="batch"):

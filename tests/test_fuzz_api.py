@@ -50,7 +50,7 @@ from aimc.autoland.flare import Flare
 from aimc.autoland.runway import Runway
 from aimc.controllers import EstimatorOptions, ModelStructure, SupervisorOptions
 from aimc.experiments.flare_study import rice_touchdown_sink
-from aimc.experiments.statistics import wilson_interval
+from aimc.campaigns.statistics import wilson_interval
 from aimc.uav.faults import KINDS, check_faults
 
 SPECIAL = [math.nan, math.inf, -math.inf, 1e300, -1e300, 1e-300, -1e-300, 0.0, -0.0, -1.0, 1.0,

@@ -297,7 +297,9 @@ def test_stall_speed_with_odd_altitudes(altitude):
                  st.sampled_from(["6,10,0", None, 5.0])),
        st.one_of(st.sampled_from(["none", "light", "moderate", "severe"]),
                  st.sampled_from(["hurricane", 3, None, ("light",)])),
-       st.one_of(st.integers(-5, 2**64 + 5), st.sampled_from([1.5, "0", None])),
+       st.one_of(st.integers(-5, 2**64 + 5), st.sampled_from([1.5, "0", None]),
+                 st.lists(st.integers(-5, 2**64 + 5), min_size=0, max_size=5),
+                 st.lists(st.sampled_from([1.5, True, "7", None]), min_size=1, max_size=3)),
        st.one_of(st.floats(1e-3, 1e5), odd_floats),
        st.one_of(st.none(), st.integers(-1, 4)),
        st.lists(st.tuples(odd_floats, odd_floats), max_size=5))

@@ -65,6 +65,44 @@ def test_turbulence_off_and_reproducible_per_member():
     np.testing.assert_allclose(w.gust[2], alone[-1, 0], rtol=1e-12)
 
 
+def test_per_member_means_and_seeds_draw_what_single_winds_draw():
+    means = np.array([[6.0, 10.0, 0.0], [0.0, 0.0, 0.0], [-3.0, 4.0, 1.0]])
+    seeds = [2**63 - 1, 0, 123456789012345]
+    w = Wind(means, "moderate", shear=True, seed=seeds, batch=3, dt=0.02)
+    heights, speeds = np.array([30.0, 5.0, 60.0]), np.array([45.0, 40.0, 50.0])
+    alone = [Wind(means[k], "moderate", shear=True, seed=seeds[k], dt=0.02) for k in range(3)]
+    for _ in range(40):
+        w.step(heights, speeds)
+        for k, a in enumerate(alone):
+            a.step(heights[k], speeds[k])
+    for k, a in enumerate(alone):
+        assert np.array_equal(w.gust[k], a.gust) and np.array_equal(w.ned[k], a.ned)
+    assert w.for_batch(3, 0.01).seed.tolist() == seeds
+
+
+def test_per_member_seeds_and_means_are_checked_naming_them():
+    cases = [
+        (dict(seed=[1, 2], batch=3), ValueError, r"seed must be an integer or one integer per "
+                                                 r"member, shape \(3,\); got shape \(2,\)"),
+        (dict(seed=[1, -2, 3], batch=3), ValueError, r"seed must be an integer >= 0"),
+        (dict(seed=[1, 2**63, 3], batch=3), ValueError,
+         r"seed must hold integers in \[0, 2\*\*63 - 1\]; got 9223372036854775808"),
+        (dict(seed=[1.0, 2.0, 3.0], batch=3), TypeError, r"seed must be an integer; got 1.0"),
+        (dict(seed=[True, False, True], batch=3), TypeError, r"seed must be an integer; got "
+                                                            r"True"),
+        (dict(seed=[[1], [2, 3]], batch=2), ValueError, r"got shape ragged"),
+        (dict(mean=np.zeros((2, 3)), batch=3), ValueError,
+         r"mean must be a NED vector of 3 numbers or \(3, 3\), one per member"),
+        (dict(mean=np.zeros((1, 3))), ValueError, r"mean must be a NED vector of 3 numbers; got "
+                                                  r"shape \(1, 3\)"),
+        (dict(mean=[[0, 0, 0], [0, 200, 0]], batch=2), ValueError,
+         r"mean must be a wind of at most 150 m/s; got a member's wind \(200 m/s\)"),
+    ]
+    for kwargs, error, match in cases:
+        with pytest.raises(error, match=match):
+            Wind(**kwargs)
+
+
 def test_unbatched_wind_is_member_zero_and_reset_restarts_it():
     batched = Wind((6.0, 10.0, 0.0), "moderate", shear=True, seed=4, batch=3, dt=0.02)
     single = Wind((6.0, 10.0, 0.0), "moderate", shear=True, seed=4, dt=0.02)

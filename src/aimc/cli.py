@@ -4,7 +4,8 @@ option, its allowed range and the exit codes.
 Exit codes: 0 success; 1 the command ran but failed (no touchdown, results that could not be
 written, an internal error); 2 a usage error, reported before any work is done where possible
 (an option out of range, an unusable ``--out``, an input the library refuses); 130 interrupted
-(Ctrl-C). A closed standard output (``aimc design | head -1``) ends the command quietly with 0.
+(Ctrl-C, or SIGTERM during ``aimc campaign run``). A closed standard output
+(``aimc design | head -1``) ends the command quietly with 0.
 Every failure is one line on standard error, ``aimc COMMAND: error: ...``, never a traceback
 (``AIMC_TRACEBACK=1`` shows the traceback of an internal error).
 """
@@ -43,6 +44,9 @@ F0_RANGE = (1e-6, 1e12)
 FOPTD_GAIN = (1e-6, 1e6)  # |K|
 FOPTD_TIME = (1e-6, 1e6)  # T and θ, s
 MAX_WIND = 100.0  # m/s, per NED component
+MAX_WORKERS = 1024
+MAX_CHUNK = 2047  # aimc.campaigns.chunk.MAX_CHUNK (a test keeps them equal)
+DEFAULT_CHUNK = 100  # aimc.campaigns.runner.DEFAULT_CHUNK
 
 
 class CommandError(Exception):
@@ -248,6 +252,28 @@ def params_file(text: str) -> Path:
     return path
 
 
+def scheduler_address(text: str) -> str:
+    """A Dask scheduler's address, ``tcp://host:port`` (or another protocol Dask speaks)."""
+    text = text.strip()
+    if not re.fullmatch(r"[a-z][a-z0-9+.-]*://[^\s/]+(:\d{1,5})?/?", text):
+        raise argparse.ArgumentTypeError(f"must be a scheduler address such as "
+                                         f"tcp://host:8786; got {text!r}")
+    return text
+
+
+def campaign_directory(text: str) -> Path:
+    """An existing directory holding a campaign (its ``campaign.json``)."""
+    path = Path(text)
+    try:
+        if not (path / "campaign.json").is_file():
+            what = "does not exist" if not path.exists() else "has no campaign.json"
+            raise argparse.ArgumentTypeError(f"{text!r} {what}; expected a campaign directory "
+                                             "(aimc campaign run --out)")
+    except (OSError, ValueError) as exc:
+        raise argparse.ArgumentTypeError(f"cannot use {text!r}: {exc}") from None
+    return path
+
+
 class _FOPTD(argparse.Action):
     """``--foptd K T THETA``: 1e-6 <= |K| <= 1e6, 1e-6 <= T, THETA <= 1e6 (s)."""
 
@@ -282,7 +308,7 @@ class _Parser(argparse.ArgumentParser):
 #: Options whose values are numbers, and how many values each takes.
 _NUMERIC_OPTIONS = {"--foptd": 3, "--noise-std": 1, "--output-noise-std": 1, "--seed": 1,
                     "--steps": 1, "--period": 1, "--f0": 1, "--wind": 1, "--landings": 1,
-                    "--target-landings": 1}
+                    "--target-landings": 1, "--workers": 1, "--chunk": 1}
 _NUMBER_LIKE = re.compile(r"-(\d|\.\d|inf|nan)", re.IGNORECASE)
 
 
@@ -406,6 +432,33 @@ def build_parser() -> argparse.ArgumentParser:
     fa.add_argument("--json", action="store_true", help="print a JSON list of rows")
     fa.set_defaults(func=cmd_faults)
 
+    ca = sub.add_parser("campaign", help="landing campaigns on Dask: run a spec's grid of "
+                                         "landings, resumable; report their statistics")
+    csub = ca.add_subparsers(dest="action", metavar="ACTION", required=True)
+    cr = csub.add_parser("run", help="fly the landings of SPEC not yet finished in --out")
+    cr.add_argument("spec", type=params_file, metavar="SPEC",
+                    help="campaign spec (TOML; docs/campaigns.md)")
+    cr.add_argument("--out", type=out_dir, required=True, metavar="DIR",
+                    help="the campaign directory (created; run again on it to resume or, with "
+                         "more landings in SPEC, to extend)")
+    cr.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
+                    help="a running Dask scheduler, e.g. tcp://host:8786 (default: a local "
+                         "cluster)")
+    cr.add_argument("--workers", type=int_range(1, MAX_WORKERS), metavar="N",
+                    help=f"local worker processes, 1 <= N <= {MAX_WORKERS} (default: one per "
+                         "core)")
+    cr.add_argument("--chunk", type=int_range(1, MAX_CHUNK), default=DEFAULT_CHUNK,
+                    metavar="N", help=f"landings per chunk, 1 <= N <= {MAX_CHUNK} (default "
+                                      f"{DEFAULT_CHUNK})")
+    cr.add_argument("--quiet", action="store_true", help="no progress output")
+    cr.set_defaults(func=cmd_campaign_run)
+    cp = csub.add_parser("report", help="per-cell statistics of a campaign directory: "
+                                        "summary.csv, summary.md and figures in it")
+    cp.add_argument("directory", type=campaign_directory, metavar="DIR",
+                    help="a campaign directory (aimc campaign run --out)")
+    cp.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    cp.set_defaults(func=cmd_campaign_report)
+
     r = sub.add_parser("reproduce", help="the main job: every study, tables and figures in --out")
     r.add_argument("--out", type=out_dir, default="out", metavar="DIR",
                    help="output directory (default: out)")
@@ -421,6 +474,9 @@ def _check_combinations(args) -> None:
     if getattr(args, "history", False) and not args.json:
         raise CommandError("argument --history: only with --json (the text output has no "
                            "history)")
+    if getattr(args, "workers", None) is not None and args.scheduler is not None:
+        raise CommandError("argument --workers: only for the local cluster, not with "
+                           "--scheduler (the cluster has its own workers)")
     if getattr(args, "default_out", None) and args.out is None and not args.json:
         try:
             args.out = out_dir(args.default_out)
@@ -620,6 +676,42 @@ def _landing_figure(res, out: Path) -> Path:
     finally:
         plt.close(fig)
     return path
+
+
+def cmd_campaign_run(args) -> int:
+    from .campaigns import load_spec, run_campaign
+
+    spec = load_spec(args.spec)
+    out = args.out.path
+    try:
+        summary = run_campaign(spec, out, scheduler=args.scheduler, workers=args.workers,
+                               chunk=args.chunk, quiet=args.quiet)
+    except KeyboardInterrupt:
+        print(f"aimc campaign: interrupted; the finished chunks are kept in {str(out)!r}: run "
+              "the same command again to resume", file=sys.stderr)
+        return INTERRUPTED
+    if not args.quiet:
+        rate = (f" in {summary.seconds:.1f} s ({summary.rate:.1f} landings/s on "
+                f"{summary.workers} workers)" if summary.flown else "")
+        print(f"{spec.name}: flew {summary.flown} landings{rate}; {summary.already} were "
+              f"already finished; {len(spec.cells)} cells x {spec.landings} landings in "
+              f"{str(out)!r}. Statistics: aimc campaign report {out}")
+    for label, landings, error in summary.failures:
+        _say_error("aimc campaign", f"chunk of {len(landings)} landings ({label}, landings "
+                                    f"{landings[0]}-{landings[-1]}) failed twice: {error}")
+    return FAILED if summary.failures else OK
+
+
+def cmd_campaign_report(args) -> int:
+    from .campaigns import write_report
+
+    summary = write_report(args.directory)
+    if args.json:
+        _print_json(summary)
+        return OK
+    print(Path(summary["paths"]["markdown"]).read_text(encoding="utf-8"), end="")
+    print(f"wrote {_and(summary['paths'].values())}")
+    return OK
 
 
 def _fault_study(landings: int, target_landings: int, faults, seed: int, quiet: bool):

@@ -20,7 +20,7 @@ wheels' measured height (m) when the flare began (nan without one, or if it neve
 ``rollout_distance`` is the distance from touchdown to where the ground speed falls below
 0.5 m/s (nan if the run ends first);
 ``stopped_on_runway`` whether the main wheels were then on the runway. From touchdown to the
-end of the run, ``max_wheel_offset`` is the largest distance (m) of any wheel from the
+stop (or the end of the run), ``max_wheel_offset`` is the largest distance (m) of any wheel from the
 centreline, ``wing_strike`` whether a wing tip (0, ±span/2, 0 in body axes) reached the
 runway (the flight model has no contact there: the wing passes through it) and ``tipped_over``
 whether the bank went past the gear's tip-over angle
@@ -141,6 +141,21 @@ def initial_state(params: AircraftParams, wind, track: StandardTrack,
     return X
 
 
+def _initial_states(params: AircraftParams, wind: np.ndarray, track: StandardTrack,
+                    shift: float) -> np.ndarray:
+    """:func:`initial_state` for one wind (3,), or (N, 17) for one wind per member (N, 3), each
+    distinct wind trimmed once."""
+    if wind.ndim == 1:
+        return initial_state(params, wind, track, shift)
+    distinct, which = np.unique(wind, axis=0, return_inverse=True)
+    states = np.array([initial_state(params, w, track, shift) for w in distinct])
+    return states[np.ravel(which)]
+
+
+def _as_tuple(wind: np.ndarray) -> tuple:
+    return tuple(wind.tolist()) if wind.ndim == 1 else tuple(map(tuple, wind.tolist()))
+
+
 def touchdown_metrics(X: np.ndarray, wind_ned: np.ndarray, gust: np.ndarray, t: float,
                       params: AircraftParams, contact_points: np.ndarray | None = None) -> dict:
     """The touchdown numbers of the module docstring from one aircraft's state (17,); the main
@@ -229,7 +244,7 @@ class _Touchdowns:
             for i in np.flatnonzero(new):
                 self.metrics[i] = self._contact(ac, i)
         self.touched |= wow
-        self.max_lift = np.where(self.touched & ~new,
+        self.max_lift = np.where(self.touched & ~new & np.isnan(self.stopped_at),
                                  np.maximum(self.max_lift, ac.wheel_height), self.max_lift)
 
     def _contact(self, ac: Aircraft, i: int) -> dict:
@@ -264,13 +279,16 @@ class _Touchdowns:
         wheels = points[:, :3]
         east = X[:, None, X_PE] + np.einsum("nj,npj->np", R[:, 1, :], wheels)  # (N, 3)
         offset = np.max(np.abs(east), axis=1)
-        self.max_offset = np.where(self.touched, np.maximum(self.max_offset, offset),
+        # watched until the stop, so that a member's numbers do not depend on how long the
+        # rest of its batch keeps the run going
+        rolling = self.touched & np.isnan(self.stopped_at)
+        self.max_offset = np.where(rolling, np.maximum(self.max_offset, offset),
                                    self.max_offset)
         tip_down = X[:, None, X_PD] + R[:, 2, :] @ self.tips.T  # NED z of the two tips
-        self.wing_strike |= self.touched & (np.max(tip_down, axis=1) >= 0.0)
+        self.wing_strike |= rolling & (np.max(tip_down, axis=1) >= 0.0)
         bank = np.arctan2(R[:, 2, 1], R[:, 2, 2])
-        self.tipped |= self.touched & (np.abs(bank) >= self.tip_angle)
-        stop = self.touched & np.isnan(self.stopped_at) & (ground_speed < STOP_SPEED)
+        self.tipped |= rolling & (np.abs(bank) >= self.tip_angle)
+        stop = rolling & (ground_speed < STOP_SPEED)
         if stop.any():
             self.stopped_at[stop] = X[stop, X_PN]
             mains = _points_ned(X[stop], wheels[stop, 1:])
@@ -353,11 +371,14 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
     ----------
     controller : {"imc", "aimc", "pid"}
         The pitch-rate loop.
-    wind : (3,) array_like
-        NED wind (m/s), e.g. the paper's (6, 10, 0).
+    wind : (3,) or (N, 3) array_like
+        NED wind (m/s), e.g. the paper's (6, 10, 0), or one per member (each member then
+        starts trimmed and crabbed for its own).
     turbulence : {"none", "light", "moderate", "severe"}
-    seed : int
-        Turbulence and sensor noise of member i use seed + i.
+    seed : int or sequence of int
+        Turbulence and sensor noise of member i use seed + i, or ``seed[i]`` given one per
+        member (:func:`~aimc.uav.wind.member_seeds`). A member's landing depends only on its
+        seed, wind, controller and faults, not on the batch it flies in.
     batch : int, optional
         Number of aircraft (default one).
     params, design, track : optional
@@ -393,20 +414,21 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
     t_max = _checks.positive("t_max", t_max)
     dt = _checks.positive("dt", dt)
     N = 1 if batch is None else _checks.integer("batch", batch, minimum=1)
-    wind = _checks.finite_array("wind", wind, ndim=1)
-    if wind.shape != (3,):
-        raise ValueError(f"wind must be a NED vector of 3 numbers; got shape {wind.shape}")
+    wind = _checks.finite_array("wind", wind)
+    if wind.shape not in ((3,), (N, 3)):
+        raise ValueError(f"wind must be a NED vector of 3 numbers or one per member, shape "
+                         f"({N}, 3); got shape {wind.shape}")
     flare = _checks.boolean("flare", flare)
     runway = Runway() if runway is None else runway
     if not isinstance(runway, Runway):
         raise TypeError(f"runway must be a Runway; got {type(runway).__name__}")
     sub = max(1, round(design.dt / dt))
     h = design.dt / sub
-    ac = Aircraft(params, batch=N, dt=h, wind=Wind(wind, turbulence, seed=seed), seed=seed,
-                  sensors=sensor_noise, faults=faults)
+    ac = Aircraft(params, batch=N, dt=h, wind=Wind(wind, turbulence, seed=seed, batch=N),
+                  seed=seed, sensors=sensor_noise, faults=faults)
     ap = Autopilot(design, params, controller, track, aimc_options, batch=N, flare=flare,
                    anti_windup=anti_windup)
-    ac.reset(initial_state(params, wind, track, ap.shift))
+    ac.reset(_initial_states(params, wind, track, ap.shift))
     watch = _Touchdowns(N, params, ap, w_loop=1.0 / design.lam_q, runway=runway)
     rec = _Recorder(1.0 / design.lam_q) if record else None
     for _ in range(round(t_max / design.dt)):
@@ -422,7 +444,7 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
             break
     result = LandingResult(metrics=[watch.result(i) for i in range(N)],
                            final_state=ac.X.copy(), controller=controller,
-                           wind=tuple(wind.tolist()), glide_path_shift=ap.shift,
+                           wind=_as_tuple(wind), glide_path_shift=ap.shift,
                            faults=ac.faults.faults, fault_times=ac.faults.triggered_at.copy())
     if rec is not None:
         result.series = rec.arrays()

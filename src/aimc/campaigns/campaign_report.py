@@ -28,7 +28,16 @@ from pathlib import Path
 import numpy as np
 
 from ..autoland import runway
-from ..experiments.statistics import wilson_interval
+from .statistics import wilson_interval
+from .store import (
+    BOOL_COLUMNS,
+    FLOAT_COLUMNS,
+    INT_COLUMNS,
+    STRING_COLUMNS,
+    campaign_dir,
+    finished_files,
+    load_campaign,
+)
 
 #: Touchdown sink rate (m/s) above which a landing is *firm*: firm above 1.0 m/s, hard above
 #: 1.83 m/s (6 ft/s), structural limit 3.05 m/s (10 ft/s, 14 CFR 25.473). The same value as
@@ -44,15 +53,6 @@ SCATTER_POINTS = 20_000
 #: At most this many points per cell trace the empirical CDF in ``sink_cdf.png``.
 CDF_POINTS = 5_000
 
-#: The columns of a results file by type (the layout the campaign runner writes).
-STRING_COLUMNS = ("cell", "controller", "wind", "turbulence", "fault", "engine")
-INT_COLUMNS = ("landing", "seed")
-FLOAT_COLUMNS = ("wind_n", "wind_e", "wind_d", "x", "y", "sink_rate", "drift_velocity",
-                 "crab_deg", "airspeed", "ground_speed", "pitch_deg", "bank_deg", "heading_deg",
-                 "time", "flare_height", "model_gain", "true_gain", "lambda",
-                 "rollout_distance", "max_wheel_offset", "q_rms_error")
-BOOL_COLUMNS = ("touched_down", "on_runway", "bounced", "stopped", "stopped_on_runway",
-                "wing_strike", "tipped_over")
 #: The columns :func:`summarise` reads (every results file must have them).
 REQUIRED_COLUMNS = ("cell", "landing", "touched_down", "on_runway", "bounced", "sink_rate",
                     "x", "y")
@@ -81,54 +81,6 @@ def _dtype(column: str):
     return np.float64
 
 
-def _finished_files(folder: Path, suffix: str) -> list[Path]:
-    """The finished files of ``folder`` ending in ``suffix``, sorted by name (none if the folder
-    does not exist)."""
-    if not folder.is_dir():
-        return []
-    return sorted(p for p in folder.iterdir()
-                  if p.is_file() and p.name.endswith(suffix) and not p.name.startswith("."))
-
-
-def _campaign_dir(directory) -> Path:
-    path = Path(directory)
-    if not (path / "campaign.json").is_file():
-        raise ValueError(f"directory must be a campaign directory (holding campaign.json); "
-                         f"{str(path)!r} has no campaign.json")
-    return path
-
-
-def load_campaign(directory) -> dict:
-    """The parsed ``campaign.json`` of the campaign ``directory``, checked: ``cells`` is a list
-    of objects with distinct string labels, ``landings`` an integer >= 0 and ``name`` a
-    string. Raises ``ValueError`` naming the file and the key at fault."""
-    path = _campaign_dir(directory) / "campaign.json"
-    try:
-        spec = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path} must hold a JSON object: {exc}") from exc
-    if not isinstance(spec, dict):
-        raise ValueError(f"{path} must hold a JSON object; got {type(spec).__name__}")
-    cells = spec.get("cells")
-    if not isinstance(cells, list):
-        raise ValueError(f"{path}: 'cells' must be a list of cells; got {cells!r}")
-    labels = []
-    for i, cell in enumerate(cells):
-        if not isinstance(cell, dict) or not isinstance(cell.get("label"), str):
-            raise ValueError(f"{path}: cells[{i}] must be an object with a string 'label'; "
-                             f"got {cell!r}")
-        labels.append(cell["label"])
-    repeated = sorted({lab for lab in labels if labels.count(lab) > 1})
-    if repeated:
-        raise ValueError(f"{path}: cell labels must be distinct; repeated: {repeated}")
-    landings = spec.get("landings")
-    if isinstance(landings, bool) or not isinstance(landings, int) or landings < 0:
-        raise ValueError(f"{path}: 'landings' must be an integer >= 0; got {landings!r}")
-    if not isinstance(spec.get("name"), str):
-        raise ValueError(f"{path}: 'name' must be a string; got {spec.get('name')!r}")
-    return spec
-
-
 def load_results(directory, columns=None) -> dict[str, np.ndarray]:
     """Every finished chunk of the campaign ``directory`` (``results/*.parquet``, without the
     files whose name starts with ``.``), concatenated in file-name order: column name → numpy
@@ -143,11 +95,11 @@ def load_results(directory, columns=None) -> dict[str, np.ndarray]:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    path = _campaign_dir(directory)
+    path = campaign_dir(directory)
     wanted = None if columns is None else list(dict.fromkeys(columns))
     if wanted is not None and not all(isinstance(c, str) for c in wanted):
         raise TypeError(f"columns must be a sequence of column names; got {columns!r}")
-    files = _finished_files(path / "results", ".parquet")
+    files = finished_files(path / "results", ".parquet")
     if not files:
         names = wanted or [*STRING_COLUMNS, *INT_COLUMNS, *FLOAT_COLUMNS, *BOOL_COLUMNS]
         return {c: np.empty(0, dtype=_dtype(c)) for c in names}
@@ -177,7 +129,7 @@ def _failures(path: Path, present: dict[str, np.ndarray]) -> list[dict]:
     (its name) and ``missing`` (its landings not in ``present``, the landing indices found per
     cell)."""
     out = []
-    for f in _finished_files(path / "failures", ".json"):
+    for f in finished_files(path / "failures", ".json"):
         try:
             failure = json.loads(f.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -258,7 +210,7 @@ def summarise(directory) -> dict:
     Raises ``ValueError`` if ``directory`` is not a campaign directory or its results hold
     rows of a cell that ``campaign.json`` does not list.
     """
-    return _summary(_campaign_dir(directory))[0]
+    return _summary(campaign_dir(directory))[0]
 
 
 def _cell_row(cell: dict, g: dict[str, np.ndarray], expected: int) -> dict:
@@ -474,7 +426,7 @@ def write_report(directory) -> dict:
     figures are drawn without pyplot, so the caller's matplotlib backend is left alone.
     Raises ``ValueError`` as :func:`summarise` does.
     """
-    path = _campaign_dir(directory)
+    path = campaign_dir(directory)
     summary, groups = _summary(path)
     points = _touchdowns(groups, [c["label"] for c in summary["cells"]])
     paths = {

@@ -20,7 +20,7 @@ from ..autoland.autopilot import TAIL_MARGIN
 from ..autoland.runway import FIRM_SINK
 from ..uav.gear import pitch_limits
 from ..uav.params import load_params
-from .statistics import wilson_interval
+from ..campaigns.statistics import wilson_interval
 from .table3 import WINDS
 
 CONTROLLERS = ("imc", "aimc", "pid")

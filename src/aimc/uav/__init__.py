@@ -10,10 +10,10 @@ eq. 34, modes).
 
 from .aircraft import Aircraft
 from .gear import contact_points, pitch_limits, tip_over_angle
-from .params import AircraftParams, load_params
+from .params import AircraftParams, load_params, parse_params
 from .trim import LinearModel, TrimPoint, linearize, modes, short_period, stall_speed, trim
 from .wind import Wind
 
 __all__ = ["Aircraft", "AircraftParams", "LinearModel", "TrimPoint", "Wind", "contact_points",
-           "linearize", "load_params", "modes", "pitch_limits", "short_period", "stall_speed",
-           "tip_over_angle", "trim"]
+           "linearize", "load_params", "modes", "parse_params", "pitch_limits", "short_period",
+           "stall_speed", "tip_over_angle", "trim"]

@@ -90,8 +90,8 @@ class Aircraft:
         and fly in a Wind of their own built from them for their batch and dt
         (:meth:`Wind.for_batch`, the attribute ``wind``), which they step and reset; the
         Wind passed in is left as it is. Default: calm air.
-    seed : int, default 0
-        Seed of the sensor noise (member i uses seed + i).
+    seed : int or sequence of int, default 0
+        Seed of the sensor noise (member i uses seed + i, or ``seed[i]`` given one per member).
     sensors : bool, default True
         Whether measurements carry the parameter file's noise and bias.
     faults : list of Fault, optional

@@ -437,9 +437,8 @@ def integrate(X, C, W, Gust, PP, h, stages, K):
     :func:`_surfaces`; the helpers are compiled into this one loop. PP (M, N_PARAMS) holds
     the parameter vectors: one row for every aircraft (M = 1) or one per aircraft (M = N).
     """
-    last = PP.shape[0] - 1
     for k in prange(X.shape[0]):
-        P = PP[min(k, last)]
+        P = PP[k] if PP.shape[0] > 1 else PP[0]
         (m, inv_m, S, b, c, ixx, iyy, izz, ixz, gravity, aero_on, thrust_on, gear_on, c0,
          inv_tau_e, inv_tau_a, inv_tau_r, inv_tau_t, thrust_k, inv_vmax, slip2,
          steer_limit) = _constants(P)
@@ -575,9 +574,8 @@ def observe_kernel(X, W, Gust, PP, out):
     (m/s), height of the tail point above ground (m)], the columns ``O_*``. The wheels alone
     give weight on wheels and the lowest wheel. PP: the parameter vectors, as for
     :func:`integrate`."""
-    last = PP.shape[0] - 1
     for k in prange(X.shape[0]):
-        P = PP[min(k, last)]
+        P = PP[k] if PP.shape[0] > 1 else PP[0]
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm(X[k, X_Q0], X[k, X_Q1], X[k, X_Q2],
                                                           X[k, X_Q3])
         ur, vr, wr = air_velocity(X[k, X_U], X[k, X_V], X[k, X_W], r00, r01, r02, r10, r11, r12,

@@ -389,7 +389,14 @@ def load_params(path: str | Path | None = None) -> AircraftParams:
     TypeError
         If ``path`` is not a file name.
     """
-    text, source = _read(path)
+    return parse_params(*_read(path))
+
+
+def parse_params(text: str, source: str = "<text>") -> AircraftParams:
+    """:func:`load_params` of a parameter file's text (``source`` names it in the messages),
+    for a machine that has the text but not the file: a campaign's workers."""
+    if not isinstance(text, str):
+        raise TypeError(f"text must be a str (the TOML of a parameter file); got {_show(text)}")
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

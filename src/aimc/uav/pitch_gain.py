@@ -36,9 +36,8 @@ _H_DE = 1e-3  # rad
 
 @kernel
 def _gain_kernel(PP, airspeed, alpha, height, w, out):
-    last = PP.shape[0] - 1
     for k in prange(airspeed.shape[0]):
-        P = PP[min(k, last)]
+        P = PP[k] if PP.shape[0] > 1 else PP[0]
         V, a0 = airspeed[k], alpha[k]
         if V < MIN_AIRSPEED:
             out[k] = np.nan

@@ -24,7 +24,7 @@ from numba import njit, uint64
 from .. import _checks
 from .dynamics import X_P, X_PD, X_PE, X_PN, X_Q, X_Q0, X_Q1, X_Q2, X_Q3, X_R, X_U, X_V, X_W, dcm
 from .params import AircraftParams
-from .wind import check_seed, normal
+from .wind import member_seeds, normal
 
 SIGNALS = ("q", "phi", "theta", "psi", "airspeed", "ground_speed", "height", "north", "east",
            "vn", "ve", "vd", "p", "r", "agl")
@@ -103,8 +103,9 @@ class Sensors:
     ----------
     params : AircraftParams
         Noise levels and biases come from its ``[sensors]`` section.
-    seed : int, default 0
-        Member i draws its noise with seed ``seed + i``.
+    seed : int or sequence of int, default 0
+        Member i draws its noise with seed ``seed + i``, or ``seed[i]`` given one per member
+        (:func:`~aimc.uav.wind.member_seeds`).
     enabled : bool, default True
         False: exact measurements (no noise, no bias). The altimeter still has its range and
         reads ``nan`` above it: a range is what the instrument can measure, not an error of
@@ -125,8 +126,8 @@ class Sensors:
         self.altimeter_range = float(s["altimeter_range"])
         self.batch = _checks.batch("batch", batch)
         n = 1 if self.batch is None else self.batch
-        self.seed = check_seed(seed, n)
-        self._seeds = (self.seed + np.arange(n)).astype(np.uint64)
+        self._seeds = member_seeds(seed, n)
+        self.seed = seed if np.shape(seed) == () else self._seeds.copy()
         self._buf = np.zeros((n, N_SIGNALS))
         self._noisy = bool(np.any(self.noise))
         self.reset()

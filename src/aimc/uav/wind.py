@@ -59,6 +59,27 @@ def check_seed(seed, members: int) -> int:
                          f"for each of the {members} members); got {seed}")
     return seed
 
+
+def member_seeds(seed, members: int) -> np.ndarray:
+    """The seeds (members,) uint64 of a batch: an int ``seed`` gives seed, …, seed + members − 1
+    (:func:`check_seed`); a sequence gives one seed per member, each an integer in
+    [0, 2**63 − 1], so that a member's random numbers do not depend on the batch it flies in."""
+    try:
+        shape = np.shape(seed)
+    except ValueError:  # a ragged sequence
+        shape = "ragged"
+    if shape == ():
+        return (check_seed(seed, members) + np.arange(members)).astype(np.uint64)
+    if shape != (members,):
+        raise ValueError(f"seed must be an integer or one integer per member, shape "
+                         f"({members},); got shape {shape}")
+    values = [_checks.integer("seed", v, minimum=0) for v in np.asarray(seed, dtype=object)]
+    big = [v for v in values if v >= 2**63]
+    if big:
+        raise ValueError(f"seed must hold integers in [0, 2**63 - 1]; got {big[0]}")
+    return np.array(values, dtype=np.uint64)
+
+
 _GOLDEN = uint64(0x9E3779B97F4A7C15)
 _M1 = uint64(0xBF58476D1CE4E5B9)
 _M2 = uint64(0x94D049BB133111EB)
@@ -152,13 +173,15 @@ class Wind:
 
     Parameters
     ----------
-    mean : (3,) array_like, default (0, 0, 0)
-        Wind vector in NED (m/s), e.g. the paper's (6, 10, 0); at most :data:`MAX_WIND` m/s.
+    mean : (3,) or (N, 3) array_like, default (0, 0, 0)
+        Wind vector in NED (m/s), e.g. the paper's (6, 10, 0), or one per member; at most
+        :data:`MAX_WIND` m/s.
     turbulence : {"none", "light", "moderate", "severe"}, default "none"
     shear : bool, default False
         Scale the mean wind with height (the mean then applies at 20 ft).
-    seed : int, default 0
-        Member i draws turbulence with seed ``seed + i`` (all below 2**63).
+    seed : int or sequence of int, default 0
+        Member i draws turbulence with seed ``seed + i`` (all below 2**63), or with
+        ``seed[i]`` given one per member (:func:`member_seeds`).
     rate : float, default 25.0
         Update rate of the turbulence filters (Hz, in [0.01, 1e4]); a step shorter than
         1/rate updates them every ``round(1/(rate dt))`` steps.
@@ -179,14 +202,19 @@ class Wind:
     def __init__(self, mean=(0.0, 0.0, 0.0), turbulence: str = "none", shear: bool = False,
                  seed: int = 0, rate: float = 25.0, *, batch: int | None = None,
                  dt: float = 0.01):
-        self.mean = _checks.finite_array("mean", mean, ndim=1)
-        if self.mean.shape != (3,):
-            raise ValueError(f"mean must be a NED vector of 3 numbers; got {self.mean.shape}")
+        self.mean = _checks.finite_array("mean", mean)
+        n = 1 if batch is None else _checks.batch("batch", batch)
+        if self.mean.shape != (3,) and (batch is None or self.mean.shape != (n, 3)):
+            per = f" or ({n}, 3), one per member" if batch is not None else ""
+            raise ValueError(f"mean must be a NED vector of 3 numbers{per}; got shape "
+                             f"{self.mean.shape}")
         big = float(np.max(np.abs(self.mean)))
-        speed = big if big > MAX_WIND else float(np.linalg.norm(self.mean))  # no overflow
+        speed = (big if big > MAX_WIND  # no overflow
+                 else float(np.max(np.linalg.norm(self.mean.reshape(-1, 3), axis=1))))
         if speed > MAX_WIND:
-            raise ValueError(f"mean must be a wind of at most {MAX_WIND:g} m/s; got "
-                             f"{self.mean.tolist()} ({speed:.4g} m/s)")
+            got = self.mean.tolist() if self.mean.ndim == 1 else "a member's wind"
+            raise ValueError(f"mean must be a wind of at most {MAX_WIND:g} m/s; got {got} "
+                             f"({speed:.4g} m/s)")
         if not isinstance(turbulence, str):
             raise TypeError(f"turbulence must be one of {', '.join(map(repr, W20))}; got "
                             f"{turbulence!r}")
@@ -195,12 +223,12 @@ class Wind:
         self.shear = _checks.boolean("shear", shear)
         self.batch = _checks.batch("batch", batch)
         n = 1 if self.batch is None else self.batch
-        self.seed = check_seed(seed, n)
+        self._seeds = member_seeds(seed, n)
+        self.seed = seed if np.shape(seed) == () else self._seeds.copy()
         self.rate = _checks.in_range("rate", rate, *RATE_RANGE)
         self.dt = _checks.in_range("dt", dt, *DT_RANGE)
         self._every = max(1, round(1.0 / (self.rate * self.dt)))
         self._S = np.zeros((n, 5))
-        self._seeds = (self.seed + np.arange(n)).astype(np.uint64)
         self._ned = np.zeros((n, 3))
         self._gust = np.zeros((n, 3))
         self._kernel = dryden_kernel.pick(n)
@@ -210,7 +238,7 @@ class Wind:
 
     def for_batch(self, batch: int | None, dt: float) -> Wind:
         """A new Wind of the same mean, turbulence, shear, seed and rate for ``batch`` members
-        stepped every ``dt`` (s)."""
+        stepped every ``dt`` (s) (per-member means and seeds need the same batch)."""
         return Wind(self.mean, self.turbulence, self.shear, self.seed, self.rate, batch=batch,
                     dt=dt)
 
