@@ -95,11 +95,6 @@ BRAKE_DELAY = 1.0  # s
 ELEVATOR_RELEASE = 0.5  # s after the derotation
 NOSE_STEER_GAIN = 1.0  # nose-wheel angle per heading error
 AILERON_SCHEDULE_MAX = 10.0
-#: Height (m) of the centre of gravity below which the ground roll loop runs (tracking the
-#: aileron flown until touchdown).
-GROUND_ROLL_WAKE = 10.0
-#: Height (m) above the highest flare height from which the flare's sink-rate loop runs.
-FLARE_WAKE = 2.0  # the roll loop's largest gain factor on the ground
 GROUND_ROLL_TI_FACTOR = 4.0  # the ground roll loop's integral time, × 1/ωn of the roll design
 #: Where on the shallow segment its pitch feed-forward is trimmed, as a fraction of the
 #: segment's height (10 m on Table 2's track). The air's density changes by 0.15 % over the
@@ -309,10 +304,9 @@ class Autopilot:
         self._sink_f += self._sink_a * (m["vd"] - self._sink_f)
         sink = self._sink_f
         self.sink_cmd = sink
-        if not (self.flaring.any() or np.any(h <= fl.max_height + FLARE_WAKE)):
-            # nobody near the flare: the sink-rate PI is not run (it tracks the pitch command
-            # for at least FLARE_WAKE of height, some seconds, before anyone flares)
-            return theta_air, thr_air
+        # the sink-rate PI runs (tracking the pitch command until its member flares) every
+        # period for every member: skipping it while nobody is near the flare would make a
+        # member's numbers depend on the others in its batch
         start = (~self.flaring & air & (x_track >= self.track.shallow_start)
                  & (h <= fl.height(sink)))
         if start.any():
@@ -403,16 +397,13 @@ class Autopilot:
         # and an integral holds the wings level against that moment, which the proportional
         # loop alone would balance only at some 10° of bank; until touchdown it tracks the
         # aileron flown, so that it takes over without a bump
+        # (both roll loops run every period for every member, as the sink-rate PI does)
         roll_air = self.roll.advance(phi_cmd, m["phi"])
-        if self.on_ground.any() or np.any(m["height"] < GROUND_ROLL_WAKE):
-            scale = np.where(air, 1.0, _limit(
-                (self._v_land / np.maximum(m["airspeed"], 1.0)) ** 2, 1.0,
-                AILERON_SCHEDULE_MAX))
-            roll = np.where(air, roll_air, self.roll_ground.advance(self._zeros, m["phi"]))
-            aileron = _limit(roll * scale, -self.aileron_limit, self.aileron_limit)
-            self.roll_ground.applied(aileron / scale)
-        else:
-            aileron = roll_air
+        scale = np.where(air, 1.0, _limit(
+            (self._v_land / np.maximum(m["airspeed"], 1.0)) ** 2, 1.0, AILERON_SCHEDULE_MAX))
+        roll = np.where(air, roll_air, self.roll_ground.advance(self._zeros, m["phi"]))
+        aileron = _limit(roll * scale, -self.aileron_limit, self.aileron_limit)
+        self.roll_ground.applied(aileron / scale)
         self._r_low += self._washout * (m["r"] - self._r_low)
         # positive rudder yaws the nose left (Cnδr < 0): δr = k_r r damps the yaw rate
         yaw_damper = self.design.yaw_damper * (m["r"] - self._r_low)

@@ -194,12 +194,19 @@ def _interpolate(before: dict, after: dict, f: float) -> dict:
     return {k: (1.0 - f) * before[k] + f * after[k] for k in after}
 
 
+def _rotate(R: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """``R @ p`` (N, P, 3) of rotations R (N, 3, 3) and points (P, 3), or (N, P, 3) one set per
+    aircraft, each entry summed in the same order whatever N (einsum and matmul may sum in
+    another order for another batch size, and a landing's numbers would depend on its batch)."""
+    return (R[:, None, :, 0] * points[..., 0, None] + R[:, None, :, 1] * points[..., 1, None]
+            + R[:, None, :, 2] * points[..., 2, None])
+
+
 def _points_ned(X: np.ndarray, points: np.ndarray) -> np.ndarray:
     """NED positions (N, P, 3) of body-axis points (P, 3), or (N, P, 3) one set per aircraft,
     of every aircraft (N, 17)."""
     R = rotation_matrices(X[:, X_Q0: X_Q3 + 1])
-    spec = "nij,pj->npi" if points.ndim == 2 else "nij,npj->npi"
-    return X[:, None, X_PN: X_PD + 1] + np.einsum(spec, R, points)
+    return X[:, None, X_PN: X_PD + 1] + _rotate(R, points)
 
 
 class _Touchdowns:
@@ -277,14 +284,14 @@ class _Touchdowns:
         X, ground_speed, points = ac.X, ac.signals[:, S_GROUND_SPEED], ac.contact_points
         R = rotation_matrices(X[:, X_Q0: X_Q3 + 1])
         wheels = points[:, :3]
-        east = X[:, None, X_PE] + np.einsum("nj,npj->np", R[:, 1, :], wheels)  # (N, 3)
+        east = X[:, None, X_PE] + _rotate(R, wheels)[..., 1]  # (N, 3)
         offset = np.max(np.abs(east), axis=1)
         # watched until the stop, so that a member's numbers do not depend on how long the
         # rest of its batch keeps the run going
         rolling = self.touched & np.isnan(self.stopped_at)
         self.max_offset = np.where(rolling, np.maximum(self.max_offset, offset),
                                    self.max_offset)
-        tip_down = X[:, None, X_PD] + R[:, 2, :] @ self.tips.T  # NED z of the two tips
+        tip_down = X[:, None, X_PD] + _rotate(R, self.tips)[..., 2]  # NED z of the two tips
         self.wing_strike |= rolling & (np.max(tip_down, axis=1) >= 0.0)
         bank = np.arctan2(R[:, 2, 1], R[:, 2, 2])
         self.tipped |= rolling & (np.abs(bank) >= self.tip_angle)

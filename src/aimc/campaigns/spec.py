@@ -25,7 +25,9 @@ calm), ``turbulence`` (``none``, ``light``, ``moderate``, ``severe``; default ``
 are the product in that key order. ``[sample]`` draws each landing's mean wind instead of
 listing it (then ``[grid] wind`` must be absent): the speed from a Weibull distribution of
 ``wind_scale`` (m/s, required) and ``wind_shape`` (default 2, the Rayleigh case usual for surface
-winds), redrawn above ``wind_max`` (m/s, default 15); the direction uniform; no vertical wind.
+winds), redrawn above ``wind_max`` (m/s, default 12, a little above the paper's 11.7 m/s: a
+tailwind past about 14 m/s leaves the 45 m/s approach too slow to trim); the direction uniform;
+no vertical wind.
 
 Every key is checked when the spec is read, before any landing flies: an unknown or missing key,
 a wrong type, a value out of range, a repeated grid value or a wind the aircraft cannot trim in
@@ -109,7 +111,7 @@ class WindSample:
 
     scale: float
     shape: float = 2.0
-    maximum: float = 15.0
+    maximum: float = 12.0
 
 
 @dataclass(frozen=True)
@@ -319,7 +321,7 @@ def _sample(table: dict, source: str) -> WindSample:
     scale = _number(table["wind_scale"], "[sample] wind_scale", source, 0.0,
                     MAX_CAMPAIGN_WIND, open_low=True)
     shape = _number(table.get("wind_shape", 2.0), "[sample] wind_shape", source, 0.1, 20.0)
-    maximum = _number(table.get("wind_max", 15.0), "[sample] wind_max", source, 0.0,
+    maximum = _number(table.get("wind_max", 12.0), "[sample] wind_max", source, 0.0,
                       MAX_CAMPAIGN_WIND, open_low=True)
     kept = 1.0 - math.exp(-((maximum / scale) ** shape))
     if kept < 0.01:
