@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from aimc.experiments import fault_study
 from aimc.campaigns.statistics import wilson_interval
+from aimc.experiments import fault_study
 from aimc.uav import load_params, trim
 from aimc.uav.dynamics import lift_drag, stall_constant
 from aimc.uav.params import P_CDDE, P_CLDE

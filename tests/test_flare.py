@@ -12,9 +12,9 @@ import pytest
 from aimc.autoland import Autopilot, design_autopilot, fly, touchdown_metrics
 from aimc.autoland.flare import Flare
 from aimc.autoland.runway import Runway
+from aimc.campaigns.statistics import wilson_interval
 from aimc.cli import main
 from aimc.experiments import flare_study
-from aimc.campaigns.statistics import wilson_interval
 from aimc.uav import load_params, pitch_limits, tip_over_angle
 from aimc.uav.dynamics import X_PD, X_PN, X_Q0, X_Q3, X_U, X_W, euler_to_quaternion
 

@@ -48,9 +48,9 @@ from aimc import (
 )
 from aimc.autoland.flare import Flare
 from aimc.autoland.runway import Runway
+from aimc.campaigns.statistics import wilson_interval
 from aimc.controllers import EstimatorOptions, ModelStructure, SupervisorOptions
 from aimc.experiments.flare_study import rice_touchdown_sink
-from aimc.campaigns.statistics import wilson_interval
 from aimc.uav.faults import KINDS, check_faults
 
 SPECIAL = [math.nan, math.inf, -math.inf, 1e300, -1e300, 1e-300, -1e-300, 0.0, -0.0, -1.0, 1.0,
@@ -525,3 +525,92 @@ def test_check_faults_refuses_what_is_not_a_fault(faults):
 def test_check_faults_names_faults_for_a_number():
     with pytest.raises(TypeError, match="faults"):
         check_faults(1.0)
+
+
+# -- campaigns -------------------------------------------------------------------------------
+
+SPEC_VALUES = st.one_of(VALUES, st.text(max_size=8), st.dictionaries(st.text(max_size=4),
+                                                                     VALUES, max_size=2),
+                        st.lists(st.lists(NUMBERS, max_size=4), max_size=3),
+                        st.lists(st.text(max_size=20), max_size=3))
+
+
+def _base_spec() -> dict:
+    return {"campaign": {"name": "f", "landings": 3, "seed": 1, "aircraft": "uav200",
+                         "flare": True},
+            "grid": {"controller": ["aimc"], "wind": [[0, 0, 0]], "turbulence": ["light"],
+                     "fault": ["none"], "engine": ["aimc"]}}
+
+
+@FUZZ
+@given(data=st.data())
+def test_campaign_spec_with_one_key_fuzzed(data):
+    """A spec with one key (or table) replaced, added or removed: read, or refused naming the
+    key as ``[table] key`` (or the table)."""
+    from aimc.campaigns import CampaignSpec, parse_spec
+
+    raw = _base_spec()
+    table = data.draw(st.sampled_from(["campaign", "grid", "sample", "extra"]), label="table")
+    keys = {"campaign": [*list(raw["campaign"]), "colour"],
+            "grid": [*list(raw["grid"]), "speed"],
+            "sample": ["wind_scale", "wind_shape", "wind_max", "gusts"], "extra": ["x"]}[table]
+    key = data.draw(st.sampled_from(keys), label="key")
+    action = data.draw(st.sampled_from(["replace", "remove", "table"]), label="action")
+    if table == "sample" and action != "table":
+        raw["grid"].pop("wind")
+        raw["sample"] = {"wind_scale": 4.0}
+    if action == "table":
+        raw[table] = data.draw(SPEC_VALUES, label="table value")
+    elif action == "remove":
+        raw.get(table, {}).pop(key, None)
+    else:
+        raw.setdefault(table, {})[key] = data.draw(SPEC_VALUES, label="value")
+    try:
+        spec = parse_spec(raw, "spec.toml")
+    except (ValueError, TypeError) as exc:
+        text = str(exc)
+        assert f"[{table}]" in text or (table == "sample" and "[grid] wind" in text), text
+        return
+    assert isinstance(spec, CampaignSpec) and spec.cells
+
+
+@FEW
+@given(seed=VALUES, landings=st.one_of(VALUES, st.lists(st.integers(-3, 2**64), max_size=3)))
+def test_landing_seeds_and_sampled_winds_with_odd_arguments(seed, landings):
+    from aimc.campaigns import parse_spec
+    from aimc.campaigns.seeds import landing_seeds, sampled_winds
+    from aimc.campaigns.spec import WindSample
+
+    cell = parse_spec(_base_spec()).cells[0]
+    try:
+        seeds = landing_seeds(seed, cell, landings)
+    except (ValueError, TypeError) as exc:
+        assert names_one_of(exc, {"campaign_seed", "landings"}), exc
+        return
+    assert seeds.dtype == np.int64 and np.all(seeds >= 0)
+    w = sampled_winds(WindSample(4.0), seeds)
+    assert np.all(np.isfinite(w)) and np.all(np.hypot(w[:, 0], w[:, 1]) <= 12.0)
+
+
+@FEW
+@given(data=st.data())
+def test_run_campaign_refuses_odd_arguments_before_any_work(data, tmp_path_factory):
+    from aimc.campaigns import parse_spec, run_campaign
+
+    valid = {"spec": parse_spec(_base_spec()), "chunk": 10, "workers": 1, "quiet": True}
+    kwargs, name = fuzz_one(data, valid, names=["spec", "chunk", "workers", "quiet"])
+    value = kwargs[name]
+    integral = isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_)
+    if {"spec": lambda v: v is valid["spec"], "chunk": lambda v: integral and 1 <= v <= 2047,
+            "workers": lambda v: v is None or (integral and v >= 1),
+            "quiet": lambda v: isinstance(v, bool)}[name](value):
+        return  # accepted: it would run a campaign
+    out = tmp_path_factory.mktemp("campaign")
+    spec = kwargs.pop("spec")
+    try:
+        run_campaign(spec, out / "c", **kwargs)
+    except (ValueError, TypeError) as exc:
+        assert names_one_of(exc, {name}), exc
+        assert not (out / "c").exists()
+        return
+    raise AssertionError(f"{name}={kwargs.get(name, spec)!r} was accepted")

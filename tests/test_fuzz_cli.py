@@ -152,7 +152,7 @@ def one_error_line(err: str, *names: str) -> str:
     assert "Traceback" not in err
     assert err.endswith("\n") and "\n" not in err[:-1] and "\r" not in err, repr(err)
     lines = err.splitlines()
-    assert re.match(r"aimc( [a-z-]+)?: error: ", lines[0]), lines[0]
+    assert re.match(r"aimc( [a-z-]+){0,2}: error: ", lines[0]), lines[0]
     assert any(n in lines[0] for n in names), (names, lines[0])
     return lines[0]
 
@@ -725,3 +725,102 @@ def test_fuzz_the_parser_with_any_tokens(argv):
     else:
         assert code == 2
         one_error_line(err.getvalue(), "argument", "unrecognized", "ambiguous", "aimc")
+
+
+# -- aimc campaign run / report ---------------------------------------------------------------
+# A stand-in campaign records its arguments; the oracle for --scheduler reads the address with
+# urllib: a scheme, a host without white space, at most a port, no path.
+
+def _scheduler_ok(text: str) -> bool:
+    from urllib.parse import urlsplit
+
+    t = text.strip()
+    try:
+        parts = urlsplit(t)
+        port = parts.port
+    except ValueError:
+        return False
+    return (bool(re.fullmatch(r"[a-z][a-z0-9+.-]*", parts.scheme)) and "://" in t
+            and bool(parts.hostname) and not re.search(r"\s", parts.netloc)
+            and parts.path in ("", "/") and not parts.query and not parts.fragment
+            and "@" not in parts.netloc and (port is None or 0 <= port <= 99999)
+            and parts.netloc.count(":") <= 1)
+
+
+SCHEDULER = Rule(
+    st.builds(lambda p, h, n: f"{p}://{h}:{n}", st.sampled_from(["tcp", "tls", "ucx"]),
+              st.sampled_from(["localhost", "10.0.0.1", "node-1.cluster"]),
+              st.integers(1, 65535)),
+    ["host:8786", "tcp://", "tcp:/host", "tcp://host:123456", "tcp://ho st:1", "",
+     "http://h/x/y", "TCP://h:1", "tcp://h:1/", "tcp://h", "tcp://h:1?x=2", "tcp://a@h:1"],
+    st.text(max_size=20), _scheduler_ok)
+CAMPAIGN_RUN = {"--chunk": integer(1, 2047), "--workers": integer(1, 1024),
+                "--scheduler": SCHEDULER}
+
+
+@pytest.mark.parametrize("suspect", ["", *CAMPAIGN_RUN])
+@FUZZ
+@given(data=st.data())
+def test_fuzz_campaign_run_options(suspect, data):
+    import aimc.campaigns
+
+    argv, refused, given_values = ["campaign", "run", "spec.toml", "--out", "camp"], None, {}
+    for option in data.draw(st.permutations(list(CAMPAIGN_RUN)), label="order"):
+        if option != suspect and not data.draw(st.booleans(), label=f"{option}?"):
+            continue
+        rule = CAMPAIGN_RUN[option]
+        if option == suspect:
+            text, ok = data.draw(rule.anything, label=option)
+            refused = None if ok else option
+        else:
+            text = data.draw(rule.valid, label=option)
+        argv += [option, text]
+        given_values[option] = text
+    if data.draw(st.booleans(), label="--quiet"):
+        argv.append("--quiet")
+    calls = []
+    with tempfile.TemporaryDirectory() as tmp, pytest.MonkeyPatch.context() as mp:
+        mp.chdir(tmp)
+        Path(tmp, "spec.toml").write_text('[campaign]\nname = "f"\nlandings = 1\n[grid]\n')
+        mp.setattr(aimc.campaigns, "run_campaign", lambda spec, out, **kw: calls.append(kw) or
+                   aimc.campaigns.RunSummary(wanted=1, already=1))
+        code, _, err = run(argv)
+    both = "--workers" in given_values and "--scheduler" in given_values
+    if refused:
+        assert code == 2, (argv, code, err)
+        one_error_line(err, refused)
+        assert not calls
+    elif both:
+        assert code == 2 and "--workers: only for the local cluster" in err
+        assert not calls
+    else:
+        assert (code, err) == (0, ""), (argv, code, err)
+        kw, = calls
+        assert kw["chunk"] == int(given_values.get("--chunk", 100))
+        assert kw["workers"] == (int(given_values["--workers"]) if "--workers" in given_values
+                                 else None)
+        assert kw["scheduler"] == (given_values["--scheduler"].strip()
+                                   if "--scheduler" in given_values else None)
+        assert kw["quiet"] == ("--quiet" in argv)
+
+
+@FUZZ
+@given(name=st.one_of(st.sampled_from(["camp", "", "missing", "file.txt", "a\x00b", "x" * 300]),
+                      ODD_NAME))
+def test_fuzz_campaign_report_directory(name):
+    import aimc.campaigns
+
+    calls = []
+    with tempfile.TemporaryDirectory() as tmp, pytest.MonkeyPatch.context() as mp:
+        mp.chdir(tmp)
+        Path(tmp, "camp").mkdir()
+        Path(tmp, "camp", "campaign.json").write_text("{}")
+        Path(tmp, "file.txt").write_text("x")
+        mp.setattr(aimc.campaigns, "write_report", lambda d: calls.append(d) or {
+            "cells": [], "paths": {}})
+        code, _, err = run(["campaign", "report", name, "--json"])
+    if name == "camp":
+        assert code == 0 and calls == [Path("camp")]
+    else:
+        assert code == 2 and not calls
+        one_error_line(err, "DIR", "directory")

@@ -263,6 +263,8 @@ def scheduler_address(text: str) -> str:
 
 def campaign_directory(text: str) -> Path:
     """An existing directory holding a campaign (its ``campaign.json``)."""
+    if text == "":
+        raise argparse.ArgumentTypeError("must name a campaign directory; got an empty string")
     path = Path(text)
     try:
         if not (path / "campaign.json").is_file():

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from .. import _checks
 from .spec import Cell, WindSample
 
 #: A second stream of a landing's seed, for its drawn wind.
@@ -24,10 +25,17 @@ _WIND_STREAM = 0x77696E64
 def landing_seeds(campaign_seed: int, cell: Cell, landings) -> np.ndarray:
     """The seeds (int64, in [0, 2⁶³ − 1]) of the landings ``landings`` (indices) of ``cell``:
     the first 8 bytes of BLAKE2b("aimc campaign|seed|conditions|i"), the top bit cleared."""
+    campaign_seed = _checks.integer("campaign_seed", campaign_seed, minimum=0)
+    if campaign_seed >= 2**63:
+        raise ValueError(f"campaign_seed must be an integer in [0, 2**63 - 1]; got "
+                         f"{campaign_seed}")
+    if isinstance(landings, str | bytes) or np.ndim(landings) != 1:
+        raise TypeError(f"landings must be a sequence of landing indices; got {landings!r}")
+    landings = [_checks.integer("landings", i, minimum=0) for i in landings]
     out = np.empty(len(landings), dtype=np.int64)
     prefix = f"aimc campaign|{campaign_seed}|{cell.conditions}|".encode()
     for k, i in enumerate(landings):
-        digest = hashlib.blake2b(prefix + str(int(i)).encode(), digest_size=8).digest()
+        digest = hashlib.blake2b(prefix + str(i).encode(), digest_size=8).digest()
         out[k] = int.from_bytes(digest, "little") & (2**63 - 1)
     return out
 

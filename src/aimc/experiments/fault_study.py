@@ -24,11 +24,11 @@ from scipy.optimize import brentq
 from .. import _checks
 from ..autoland import StandardTrack, design_autopilot, fly
 from ..autoland.runway import Runway
+from ..campaigns.statistics import wilson_interval
 from ..uav.faults import parse_faults
 from ..uav.params import load_params
 from ..uav.trim import trim
 from .flare_study import CENTRELINE
-from ..campaigns.statistics import wilson_interval
 
 #: The faults of the study (the command-line grammar of :func:`aimc.uav.faults.parse_fault`).
 DEFAULT_FAULTS = ("elevator=0.5@h=30", "elevator=1.8@h=30", "elevator-rate=0.3@h=30",

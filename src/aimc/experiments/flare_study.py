@@ -18,9 +18,9 @@ from .. import _checks
 from ..autoland import StandardTrack, design_autopilot, fly
 from ..autoland.autopilot import TAIL_MARGIN
 from ..autoland.runway import FIRM_SINK
+from ..campaigns.statistics import wilson_interval
 from ..uav.gear import pitch_limits
 from ..uav.params import load_params
-from ..campaigns.statistics import wilson_interval
 from .table3 import WINDS
 
 CONTROLLERS = ("imc", "aimc", "pid")
