@@ -43,7 +43,7 @@ def test_nonlinear_plant_lives_in_sim():
 def test_core_folders_and_unique_module_names():
     root = Path(aimc.__file__).parent
     for folder in ("models", "design", "adaptation", "controllers", "sim", "uav", "autoland",
-                   "experiments"):
+                   "campaigns", "experiments"):
         assert (root / folder / "__init__.py").is_file(), folder
     flat = sorted(p.stem for p in root.glob("*.py") if p.stem != "__init__")
     assert flat == ["_checks", "_jit", "cli"]  # the core lives in the folders

@@ -91,7 +91,8 @@ class LandingResult:
     """Touchdown metrics (one dict per aircraft), the final states (N, 17) and, when recorded,
     the time series; ``glide_path_shift`` (m) is how far the glide path was moved back for the
     flare (0 on Table 2's track); ``faults`` the faults flown and ``fault_times``
-    (len(faults), N) when each member met each one's trigger (s; nan: never)."""
+    (len(faults), N) when each member met each one's trigger (s; nan: never); ``duration`` the
+    simulated time flown (s: until every member stopped, or ``t_max``)."""
 
     metrics: list[dict]
     final_state: np.ndarray | None = None
@@ -102,6 +103,7 @@ class LandingResult:
     glide_path_shift: float = 0.0
     faults: tuple = ()
     fault_times: np.ndarray | None = None
+    duration: float = 0.0
 
     def plot(self, *, members: int = 10, track: StandardTrack | None = None):
         """Height against the track, speeds, sink rate and pitch as a matplotlib Figure
@@ -452,7 +454,8 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
     result = LandingResult(metrics=[watch.result(i) for i in range(N)],
                            final_state=ac.X.copy(), controller=controller,
                            wind=_as_tuple(wind), glide_path_shift=ap.shift,
-                           faults=ac.faults.faults, fault_times=ac.faults.triggered_at.copy())
+                           faults=ac.faults.faults, fault_times=ac.faults.triggered_at.copy(),
+                           duration=ac.time)
     if rec is not None:
         result.series = rec.arrays()
         result.t = np.arange(1, len(result.series["north"]) + 1) * design.dt

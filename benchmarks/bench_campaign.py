@@ -1,0 +1,100 @@
+"""Campaign throughput: AIMC landings in light turbulence with the flare, in one process as a
+batch, beside the aircraft's RK4 steps alone for the same landings (the ceiling), one recorded
+landing, and the same landings as a campaign through one and two local Dask workers."""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from aimc.autoland import design_autopilot, fly
+from aimc.autoland.landing import initial_state
+from aimc.autoland.track import StandardTrack
+from aimc.campaigns import parse_spec, run_campaign
+from aimc.campaigns.seeds import landing_seeds
+from aimc.uav import Aircraft, Wind, load_params
+from aimc.uav.dynamics import C_ELEVATOR, C_THROTTLE, X_ELEVATOR, X_THROTTLE
+
+TITLE = ("Campaign throughput (AIMC, light turbulence, calm mean wind, flare on; landings/s "
+         "after compilation)")
+LANDINGS = 400  # per measurement
+CHUNK = 100
+WORKERS = (1, 2)
+CLUSTER_WORKERS = 100  # for the projection
+
+
+def _spec(landings: int):
+    return parse_spec({"campaign": {"name": "bench", "landings": landings, "seed": 1},
+                       "grid": {"controller": ["aimc"], "turbulence": ["light"]}})
+
+
+def _ceiling(n: int, steps: int, seeds) -> float:
+    """Seconds for the aircraft alone: ``steps`` RK4 steps of ``n`` members in light turbulence
+    from the landing's initial state, commands held at trim (no autopilot, no sensors)."""
+    params = load_params()
+    X0 = initial_state(params, (0.0, 0.0, 0.0), StandardTrack())
+    ac = Aircraft(params, batch=n, dt=0.01, wind=Wind(turbulence="light", seed=seeds, batch=n),
+                  seed=seeds)
+    ac.reset(X0)
+    cmd = np.zeros((n, 6))
+    cmd[:, C_ELEVATOR] = X0[X_ELEVATOR]
+    cmd[:, C_THROTTLE] = X0[X_THROTTLE]
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        ac.step(cmd)
+    return time.perf_counter() - t0
+
+
+def run() -> list[dict]:
+    design = design_autopilot()
+    spec = _spec(LANDINGS)
+    seeds = landing_seeds(1, spec.cells[0], range(LANDINGS))
+    fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds[:4], batch=4, design=design, record=False)
+    rows = []
+    t0 = time.perf_counter()
+    res = fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds, batch=LANDINGS, design=design,
+              record=False)
+    t_batch = time.perf_counter() - t0
+    touched = sum(m["touched_down"] for m in res.metrics)
+    rows.append({"case": f"in-process batch of {LANDINGS} (one core)", "landings": LANDINGS,
+                 "wall (s)": t_batch, "landings/s": LANDINGS / t_batch,
+                 "note": f"{touched} touched down"})
+    t0 = time.perf_counter()
+    chunked = [fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds[k: k + CHUNK], batch=CHUNK,
+                   design=design, record=False) for k in range(0, LANDINGS, CHUNK)]
+    t_chunks = time.perf_counter() - t0
+    rows.append({"case": f"in-process, chunks of {CHUNK} one after another", "landings":
+                 LANDINGS, "wall (s)": t_chunks, "landings/s": LANDINGS / t_chunks,
+                 "note": f"{len(chunked)} batches"})
+    steps = round(res.duration / 0.01)
+    t_ceiling = _ceiling(LANDINGS, steps, seeds)
+    rows.append({"case": "ceiling: the aircraft's RK4 steps alone, same landings", "landings":
+                 LANDINGS, "wall (s)": t_ceiling, "landings/s": LANDINGS / t_ceiling,
+                 "note": f"{steps} steps of 0.01 s; the landings reach "
+                         f"{t_ceiling / t_batch:.0%} of it"})
+    fly("aimc", (6.0, 10.0, 0.0), design=design)
+    t0 = time.perf_counter()
+    fly("aimc", (6.0, 10.0, 0.0), design=design)
+    t_one = time.perf_counter() - t0
+    rows.append({"case": "one recorded AIMC landing, windward", "landings": 1,
+                 "wall (s)": t_one, "landings/s": 1.0 / t_one, "note": "time series kept"})
+    rates = {}
+    for n in WORKERS:
+        with tempfile.TemporaryDirectory() as tmp:
+            summary = run_campaign(spec, Path(tmp) / "c", workers=n, chunk=CHUNK, quiet=True)
+        rates[n] = summary.rate
+        rows.append({"case": f"campaign, {n} local worker{'s' * (n > 1)}, chunks of {CHUNK}",
+                     "landings": summary.flown, "wall (s)": summary.seconds,
+                     "landings/s": summary.rate,
+                     "note": (f"{summary.rate / (LANDINGS / t_batch):.0%} of the in-process "
+                              f"batch; cluster start-up included")})
+    per_worker = rates[max(WORKERS)] / max(WORKERS)
+    rows.append({"case": f"projected: {CLUSTER_WORKERS} workers at the 2-worker rate per worker",
+                 "landings": "—", "wall (s)": "—",
+                 "landings/s": per_worker * CLUSTER_WORKERS,
+                 "note": f"{per_worker * CLUSTER_WORKERS * 3600:,.0f} landings per hour; "
+                         f"scaling 1 → 2 workers ×{rates[2] / rates[1]:.2f}"})
+    return rows
