@@ -20,8 +20,9 @@ from aimc.uav.dynamics import C_ELEVATOR, C_THROTTLE, X_ELEVATOR, X_THROTTLE
 
 TITLE = ("Campaign throughput (AIMC, light turbulence, calm mean wind, flare on; landings/s "
          "after compilation)")
-LANDINGS = 400  # per measurement
-CHUNK = 100
+LANDINGS = 2000  # per measurement, below the multi-threaded kernels' 2,048
+CHUNK = 500
+SMALL_CHUNK = 100
 WORKERS = (1, 2)
 CLUSTER_WORKERS = 100  # for the projection
 
@@ -62,13 +63,15 @@ def run() -> list[dict]:
     rows.append({"case": f"in-process batch of {LANDINGS} (one core)", "landings": LANDINGS,
                  "wall (s)": t_batch, "landings/s": LANDINGS / t_batch,
                  "note": f"{touched} touched down"})
-    t0 = time.perf_counter()
-    chunked = [fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds[k: k + CHUNK], batch=CHUNK,
-                   design=design, record=False) for k in range(0, LANDINGS, CHUNK)]
-    t_chunks = time.perf_counter() - t0
-    rows.append({"case": f"in-process, chunks of {CHUNK} one after another", "landings":
-                 LANDINGS, "wall (s)": t_chunks, "landings/s": LANDINGS / t_chunks,
-                 "note": f"{len(chunked)} batches"})
+    for size in (CHUNK, SMALL_CHUNK):
+        t0 = time.perf_counter()
+        for k in range(0, LANDINGS, size):
+            fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds[k: k + size], batch=size,
+                design=design, record=False)
+        t = time.perf_counter() - t0
+        rows.append({"case": f"in-process, chunks of {size} one after another",
+                     "landings": LANDINGS, "wall (s)": t, "landings/s": LANDINGS / t,
+                     "note": f"{LANDINGS // size} batches"})
     steps = round(res.duration / 0.01)
     t_ceiling = _ceiling(LANDINGS, steps, seeds)
     rows.append({"case": "ceiling: the aircraft's RK4 steps alone, same landings", "landings":
@@ -85,12 +88,13 @@ def run() -> list[dict]:
     for n in WORKERS:
         with tempfile.TemporaryDirectory() as tmp:
             summary = run_campaign(spec, Path(tmp) / "c", workers=n, chunk=CHUNK, quiet=True)
-        rates[n] = summary.rate
+        rates[n] = summary.working_rate
         rows.append({"case": f"campaign, {n} local worker{'s' * (n > 1)}, chunks of {CHUNK}",
                      "landings": summary.flown, "wall (s)": summary.seconds,
-                     "landings/s": summary.rate,
-                     "note": (f"{summary.rate / (LANDINGS / t_batch):.0%} of the in-process "
-                              f"batch; cluster start-up included")})
+                     "landings/s": summary.working_rate,
+                     "note": (f"{summary.working_rate / (LANDINGS / t_batch):.0%} of the "
+                              f"in-process batch; {summary.rate:.1f}/s with the cluster's "
+                              f"{summary.startup:.1f} s start-up")})
     per_worker = rates[max(WORKERS)] / max(WORKERS)
     rows.append({"case": f"projected: {CLUSTER_WORKERS} workers at the 2-worker rate per worker",
                  "landings": "—", "wall (s)": "—",

@@ -796,7 +796,7 @@ def test_fuzz_campaign_run_options(suspect, data):
     else:
         assert (code, err) == (0, ""), (argv, code, err)
         kw, = calls
-        assert kw["chunk"] == int(given_values.get("--chunk", 100))
+        assert kw["chunk"] == int(given_values.get("--chunk", 500))
         assert kw["workers"] == (int(given_values["--workers"]) if "--workers" in given_values
                                  else None)
         assert kw["scheduler"] == (given_values["--scheduler"].strip()

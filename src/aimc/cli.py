@@ -46,7 +46,7 @@ FOPTD_TIME = (1e-6, 1e6)  # T and θ, s
 MAX_WIND = 100.0  # m/s, per NED component
 MAX_WORKERS = 1024
 MAX_CHUNK = 2047  # aimc.campaigns.chunk.MAX_CHUNK (a test keeps them equal)
-DEFAULT_CHUNK = 100  # aimc.campaigns.runner.DEFAULT_CHUNK
+DEFAULT_CHUNK = 500  # aimc.campaigns.runner.DEFAULT_CHUNK
 
 
 class CommandError(Exception):

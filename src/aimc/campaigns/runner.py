@@ -33,16 +33,20 @@ from .seeds import landing_seeds
 from .spec import CampaignSpec
 from .store import CampaignDir
 
-#: Landings per chunk by default: a few seconds of work, enough for the batch path to pay.
-DEFAULT_CHUNK = 100
+#: Landings per chunk by default: some seconds of work. The batch path pays a fixed Python cost
+#: per control period whatever the batch (about 0.5 ms), so chunks of 100 run at about half the
+#: rate of chunks of 1,000 (docs/benchmarks.md); 500 keeps most of the rate and loses little
+#: to an interruption.
+DEFAULT_CHUNK = 500
 #: Chunks in flight per worker.
 IN_FLIGHT = 3
 
 
 @dataclass
 class RunSummary:
-    """What a run did: landings per cell wanted, already finished before it, flown by it and
-    failed in it, the chunks that failed (cell label, landings, error) and the wall time (s)."""
+    """What a run did: landings wanted, already finished before it, flown by it and failed in
+    it, the chunks that failed (cell label, landings, error), the wall time (s), of which
+    ``startup`` (s) went to starting or reaching the cluster, and the workers."""
 
     wanted: int
     already: int
@@ -50,12 +54,19 @@ class RunSummary:
     failed: int = 0
     failures: list = field(default_factory=list)
     seconds: float = 0.0
+    startup: float = 0.0
     workers: int = 0
 
     @property
     def rate(self) -> float:
         """Landings flown per second of wall time."""
         return self.flown / self.seconds if self.seconds > 0 else math.nan
+
+    @property
+    def working_rate(self) -> float:
+        """Landings flown per second once the cluster was up."""
+        busy = self.seconds - self.startup
+        return self.flown / busy if busy > 0 else math.nan
 
 
 def plan(spec: CampaignSpec, finished: dict[str, set[int]], chunk: int) -> list:
@@ -222,13 +233,13 @@ def run_campaign(spec: CampaignSpec, out, *, scheduler: str | None = None,
     t0 = time.perf_counter()
     if todo:
         with _sigterm_as_interrupt(), _dask_client(scheduler, workers, client) as c:
-            _run_chunks(c, spec, store, todo, summary, quiet, stream)
+            _run_chunks(c, spec, store, todo, summary, quiet, stream, t0)
     summary.seconds = time.perf_counter() - t0
     store.clear_failures(store.finished())
     return summary
 
 
-def _run_chunks(c, spec, store, todo, summary, quiet, stream) -> None:
+def _run_chunks(c, spec, store, todo, summary, quiet, stream, t0: float) -> None:
     from distributed import as_completed
 
     try:
@@ -238,6 +249,7 @@ def _run_chunks(c, spec, store, todo, summary, quiet, stream) -> None:
                          f"worker") from None
     pids = c.run(_single_threaded)
     summary.workers = len(pids)
+    summary.startup = time.perf_counter() - t0
     window = max(2, IN_FLIGHT * max(1, len(pids)))
     progress = _Progress(summary.wanted, summary.already, quiet, stream)
     pending = iter(todo)
