@@ -639,14 +639,18 @@ def draw_command_line(data, command: str, suspect: str):
             refused = None if ok else option
             argv += ["--params", path]
         else:
-            rule = OPTIONS[command][option]
-            if option == suspect:
-                text, ok = data.draw(rule.anything, label=option)
-                refused = None if ok else option
-            else:
-                text = data.draw(rule.valid, label=option)
+            text, verdict = draw_value(data, OPTIONS[command][option], option, suspect)
+            refused = verdict or refused
             argv += [option, text]
     return argv, refused, out, write_fails
+
+
+def draw_value(data, rule: Rule, option: str, suspect: str):
+    """(text, the option if it is the suspect and its value is refused, else None)."""
+    if option != suspect:
+        return data.draw(rule.valid, label=option), None
+    text, ok = data.draw(rule.anything, label=option)
+    return text, None if ok else option
 
 
 def _prepare_example(root: Path) -> Path:
@@ -740,11 +744,12 @@ def _scheduler_ok(text: str) -> bool:
         port = parts.port
     except ValueError:
         return False
-    return (bool(re.fullmatch(r"[a-z][a-z0-9+.-]*", parts.scheme)) and "://" in t
+    scheme = t.split("://", 1)[0]
+    return (bool(re.fullmatch(r"[a-z][a-z0-9+.-]*", scheme)) and "://" in t
             and bool(parts.hostname) and not re.search(r"\s", parts.netloc)
             and parts.path in ("", "/") and not parts.query and not parts.fragment
-            and "@" not in parts.netloc and (port is None or 0 <= port <= 99999)
-            and parts.netloc.count(":") <= 1)
+            and not re.search(r"[@\[\]?#]", t) and parts.netloc.count(":") <= 1
+            and (port is not None and 1 <= port) == (":" in parts.netloc))
 
 
 SCHEDULER = Rule(
@@ -752,7 +757,9 @@ SCHEDULER = Rule(
               st.sampled_from(["localhost", "10.0.0.1", "node-1.cluster"]),
               st.integers(1, 65535)),
     ["host:8786", "tcp://", "tcp:/host", "tcp://host:123456", "tcp://ho st:1", "",
-     "http://h/x/y", "TCP://h:1", "tcp://h:1/", "tcp://h", "tcp://h:1?x=2", "tcp://a@h:1"],
+     "http://h/x/y", "TCP://h:1", "tcp://h:1/", "tcp://h", "tcp://h:1?x=2", "tcp://a@h:1",
+     "tcp://h:0", "tcp://h:65535", "tcp://h:65536", "tcp://h:", "tcp://[::1]:8786",
+     "tcp://h#1"],
     st.text(max_size=20), _scheduler_ok)
 CAMPAIGN_RUN = {"--chunk": integer(1, 2047), "--workers": integer(1, 1024),
                 "--scheduler": SCHEDULER}
@@ -768,12 +775,8 @@ def test_fuzz_campaign_run_options(suspect, data):
     for option in data.draw(st.permutations(list(CAMPAIGN_RUN)), label="order"):
         if option != suspect and not data.draw(st.booleans(), label=f"{option}?"):
             continue
-        rule = CAMPAIGN_RUN[option]
-        if option == suspect:
-            text, ok = data.draw(rule.anything, label=option)
-            refused = None if ok else option
-        else:
-            text = data.draw(rule.valid, label=option)
+        text, verdict = draw_value(data, CAMPAIGN_RUN[option], option, suspect)
+        refused = verdict or refused
         argv += [option, text]
         given_values[option] = text
     if data.draw(st.booleans(), label="--quiet"):

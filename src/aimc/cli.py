@@ -255,9 +255,11 @@ def params_file(text: str) -> Path:
 def scheduler_address(text: str) -> str:
     """A Dask scheduler's address, ``tcp://host:port`` (or another protocol Dask speaks)."""
     text = text.strip()
-    if not re.fullmatch(r"[a-z][a-z0-9+.-]*://[^\s/]+(:\d{1,5})?/?", text):
-        raise argparse.ArgumentTypeError(f"must be a scheduler address such as "
-                                         f"tcp://host:8786; got {text!r}")
+    m = re.fullmatch(r"[a-z][a-z0-9+.-]*://[^\s/:@?#\[\]]+(?::(\d{1,5}))?/?", text)
+    if not m or (m.group(1) is not None and not 1 <= int(m.group(1)) <= 65535):
+        raise argparse.ArgumentTypeError(f"must be a scheduler address PROTOCOL://HOST[:PORT] "
+                                         f"(port 1 to 65535) such as tcp://host:8786; got "
+                                         f"{text!r}")
     return text
 
 
