@@ -360,9 +360,12 @@ def test_a_chunk_that_raises_is_retried_once_then_recorded(tmp_path, monkeypatch
     assert plan(spec, CampaignDir(tmp_path / "out").finished(), 10) == [(bad, [2, 3])]
 
 
-@pytest.mark.skipif(sys.platform == "win32", reason="SIGTERM")
-def test_sigterm_mid_run_keeps_every_finished_landing_and_a_rerun_completes(tmp_path,
-                                                                           reference):
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+@pytest.mark.parametrize("how", ["SIGTERM", "lost machine"])
+def test_an_interrupted_run_keeps_every_finished_landing_and_a_rerun_completes(tmp_path,
+                                                                              reference, how):
+    """SIGTERM to ``aimc campaign run``, or SIGKILL to it and its workers at once (a machine
+    lost): the finished chunks stay, a second run flies the rest, every landing once."""
     _, ref_out, _ = reference
     path = write_spec(tmp_path)
     out = tmp_path / "out"
@@ -370,18 +373,25 @@ def test_sigterm_mid_run_keeps_every_finished_landing_and_a_rerun_completes(tmp_
            "campaign", "run", str(path), "--out", str(out), "--workers", "1", "--chunk", "2",
            "--quiet"]
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    proc = subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
     deadline = time.time() + 240
     while time.time() < deadline and proc.poll() is None and not any(
             (out / "results").glob("*.parquet") if (out / "results").is_dir() else []):
         time.sleep(0.1)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == cli.INTERRUPTED, err
-    assert "interrupted; the finished chunks are kept" in err
+    if how == "SIGTERM":
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == cli.INTERRUPTED, err
+        assert "interrupted; the finished chunks are kept" in err
+    else:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate(timeout=120)
+        assert proc.returncode == -signal.SIGKILL
     partial = rows(out)
     assert 0 < len(partial) < 12
-    assert not [p for p in (out / "results").iterdir() if not p.name.endswith(".parquet")]
+    if how == "SIGTERM":
+        assert not [p for p in (out / "results").iterdir() if not p.name.endswith(".parquet")]
     done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == cli.OK, done.stderr
     same_rows(rows(ref_out), rows(out))
@@ -438,3 +448,22 @@ def test_the_store_never_takes_a_partial_file_as_finished(tmp_path, reference):
     done = CampaignDir(tmp_path / "out").finished()
     assert sum(len(v) for v in done.values()) == 12
     assert pq.read_table(first).num_rows == 4
+
+
+def test_progress_without_a_terminal_is_a_line_at_every_tenth():
+    import io
+
+    from aimc.campaigns.runner import _Progress
+
+    stream = io.StringIO()
+    p = _Progress(total=40, initial=8, quiet=False, stream=stream)
+    for n in (1, 3, 12, 16):
+        p.update(n)
+    p.close()
+    lines = stream.getvalue().splitlines()
+    assert [line.split("%")[0].strip() for line in lines] == ["30", "60", "100"]
+    assert lines[-1].startswith("100 % 40/40 landings,") and "landings/s, ETA 0 s" in lines[-1]
+    quiet = io.StringIO()
+    q = _Progress(total=40, initial=0, quiet=True, stream=quiet)
+    q.update(40)
+    assert quiet.getvalue() == ""
