@@ -49,9 +49,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit, vectorize
 
 from .. import _checks
 from ..controllers import AIMC, IMC, PID
+from ..controllers.pid import pid_applied, pid_sample
 from ..design.pid_rules import PIDGains
 from ..uav.dynamics import (
     C_AILERON,
@@ -65,8 +67,9 @@ from ..uav.dynamics import (
 from ..uav.gear import pitch_limits
 from ..uav.params import AircraftParams
 from ..uav.trim import stall_speed, trim
+from .flare import decayed_sink, flare_height
 from .loop_design import ROLL_WN, AutopilotDesign, landing_condition
-from .track import StandardTrack
+from .track import StandardTrack, track_height
 
 INNER = ("imc", "aimc", "pid")
 #: Corners (rad/s) of the band-pass filter on the AIMC estimator's data. The high-pass at
@@ -107,15 +110,202 @@ GROUND_ROLL_TI_FACTOR = 4.0  # the ground roll loop's integral time, × 1/ωn of
 SHALLOW_TRIM_FRACTION = 2.0 / 3.0
 
 
+@njit(cache=True)
 def _limit(x, lo, hi):
-    """np.clip without its dispatch overhead (this runs seven times per control period)."""
+    """x clipped to [lo, hi] (nan stays nan)."""
     return np.minimum(np.maximum(x, lo), hi)
 
 
+@njit(cache=True)
 def _wrap(a):
+    """An angle (rad) wrapped to [−π, π)."""
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
+@vectorize(["float64(float64, float64, float64, float64, float64)"], cache=True)
+def wheel_height(h, theta, phi, main_x, main_z):
+    """Height (m) of the main wheels, at (main_x, main_z) in body axes (m), from the height h
+    (m) of the centre of gravity, the pitch and the bank (rad): a ufunc that compiled kernels
+    call too (:meth:`Autopilot.wheel_height`)."""
+    return h - main_x * np.sin(theta) - main_z * np.cos(theta) * np.cos(phi)
+
+
+# Rows of the autopilot's per-member state (Autopilot._state) and of its scratch rows passed
+# from the first kernel to the second.
+(_T_FLARE, _FLARE_HEIGHT, _SINK0, _THR0, _THR, _SINK_CMD, _SINK_F, _T_GROUND, _THETA_TOUCH,
+ _R_LOW, _Q_CMD, _THETA_CMD, _STOP_TIME,
+ _SEG_FF, _HEIGHT_OUT, _PITCH_OUT, _THETA_AIR, _THR_AIR, _H_MEAS) = range(19)
+_N_ROWS = 19
+# The PIDs in the tuples the kernels take.
+_HEIGHT, _PITCH, _SINK, _SPEED = range(4)
+_CROSS, _COURSE, _ROLL, _ROLL_GROUND = range(4)
+# Entries of the longitudinal kernel's constants (Autopilot._lon).
+(_L_DT, _L_SHIFT, _L_ARRIVAL, _L_SHALLOW_START, _L_FF_LEVEL, _L_FF_STEEP, _L_FF_SHALLOW,
+ _L_MAIN_X, _L_MAIN_Z, _L_K_SINK, _L_THR_FF, _L_GROUND_SPEED, _L_DEROTATION, _L_K_PITCH_RATE,
+ _L_FLARE, _L_WAKE, _L_SINK_A, _L_FL_MIN, _L_FL_MAX, _L_FL_TAU, _L_FL_TARGET, _L_SINK_FF,
+ _L_PITCH_LO, _L_PITCH_HI, _L_THROTTLE_TIME, _L_V_MIN) = range(26)
+# Entries of the commands kernel's constants (Autopilot._cmd).
+(_C_DT, _C_U_LO, _C_U_HI, _C_ANTI_WINDUP, _C_K_PITCH_RATE, _C_K_SINK, _C_RELEASE,
+ _C_ELEVATOR_FF, _C_V_LAND, _C_AILERON, _C_WASHOUT, _C_YAW_DAMPER, _C_RUDDER, _C_STEER) = range(14)
+
+
+@njit(cache=True)
+def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, theta, phi, vd,
+                  ground_speed, airspeed, q, decay, pids):
+    """The longitudinal loops of :meth:`Autopilot.step` down to the pitch-rate command, for
+    every member: the touchdown bookkeeping, the height and speed loops, the flare (with
+    ``decay`` = e^{−t/τ_f} of each member's flare time this period, computed by numpy), the
+    ground's pitch ramp and the pitch loop. ``c`` the constants (``_L_*``), ``track`` the
+    track's :attr:`~StandardTrack.height_numbers`, ``st`` the state rows (``_T_FLARE`` …),
+    ``pids`` the (state, coefficients) of the height, pitch, sink and speed PIDs."""
+    dt = c[_L_DT]
+    N = north.shape[0]
+    flare = c[_L_FLARE] > 0.0
+    near = False  # anyone in or near the flare: then the sink-rate PI runs for all
+    for m in range(N):
+        if wow[m] and not on_ground[m]:
+            st[_THETA_TOUCH, m] = theta[m]
+        on_ground[m] = on_ground[m] or wow[m]
+        st[_T_GROUND, m] = st[_T_GROUND, m] + dt if on_ground[m] else 0.0
+        x = north[m] + c[_L_SHIFT]  # along the track
+        h_track = track_height(x, track[0], track[1], track[2], track[3], track[4])
+        seg_ff = (c[_L_FF_LEVEL] if x < c[_L_ARRIVAL] else
+                  (c[_L_FF_STEEP] if x < c[_L_SHALLOW_START] else c[_L_FF_SHALLOW]))
+        h = height[m]
+        if flare and np.isfinite(agl[m]):
+            h = agl[m]
+        h_meas = wheel_height(h, theta[m], phi[m], c[_L_MAIN_X], c[_L_MAIN_Z])
+        S, prm = pids[_HEIGHT]
+        height_out = pid_sample(S, prm, m, h_track, h_meas)
+        st[_SEG_FF, m] = seg_ff
+        st[_HEIGHT_OUT, m] = height_out
+        st[_H_MEAS, m] = h_meas
+        # −kp td dh/dt, dh/dt = −vd
+        st[_THETA_AIR, m] = seg_ff + height_out + c[_L_K_SINK] * vd[m]
+        v_meas = ground_speed[m] if not on_ground[m] else c[_L_GROUND_SPEED]
+        S, prm = pids[_SPEED]
+        st[_THR_AIR, m] = c[_L_THR_FF] + pid_sample(S, prm, m, c[_L_GROUND_SPEED], v_meas)
+        if flare:
+            st[_SINK_F, m] += c[_L_SINK_A] * (vd[m] - st[_SINK_F, m])
+            st[_SINK_CMD, m] = st[_SINK_F, m]
+            near = near or flaring[m] or h_meas <= c[_L_WAKE]
+    for m in range(N):
+        air = not on_ground[m]
+        theta_air = st[_THETA_AIR, m]
+        thr_air = st[_THR_AIR, m]
+        if flare and near:
+            # the flare (:mod:`aimc.autoland.flare`): who starts it this period, the sink-rate
+            # loop for those in it; nobody near it: the sink-rate PI is not run (it tracks the
+            # pitch command for at least FLARE_WAKE of height, some seconds, before anyone
+            # flares)
+            h = st[_H_MEAS, m]
+            sink = st[_SINK_F, m]
+            x = north[m] + c[_L_SHIFT]
+            if (not flaring[m] and air and x >= c[_L_SHALLOW_START]
+                    and h <= flare_height(sink, c[_L_FL_MIN], c[_L_FL_MAX], c[_L_FL_TAU])):
+                flaring[m] = True
+                st[_SINK0, m] = sink
+                st[_THR0, m] = st[_THR, m]
+                st[_FLARE_HEIGHT, m] = h
+            st[_T_FLARE, m] = st[_T_FLARE, m] + dt if flaring[m] else 0.0
+            t = st[_T_FLARE, m] - dt  # 0 in the period the flare starts
+            if flaring[m]:
+                st[_SINK_CMD, m] = decayed_sink(st[_SINK0, m], c[_L_FL_TARGET], decay[m])
+            S, prm = pids[_SINK]
+            theta_sink = pid_sample(S, prm, m, -st[_SINK_CMD, m], -sink)
+            th = theta_sink if flaring[m] else theta_air
+            pid_applied(S, m, th)
+            if flaring[m]:
+                th = _limit(th + c[_L_SINK_FF] * (st[_SINK0, m] - st[_SINK_CMD, m]),
+                            c[_L_PITCH_LO], c[_L_PITCH_HI])
+            retard = 0.0
+            if c[_L_THROTTLE_TIME] > 0:
+                retard = np.maximum(1.0 - t / c[_L_THROTTLE_TIME], 0.0)
+            # no retard below the lowest airspeed: there the speed loop keeps the throttle
+            if flaring[m] and airspeed[m] >= c[_L_V_MIN]:
+                thr_air = st[_THR0, m] * retard
+            theta_air = th
+        st[_THR, m] = thr_air
+        st[_THR_AIR, m] = thr_air
+        ramp = _limit(st[_T_GROUND, m] / c[_L_DEROTATION], 0.0, 1.0)
+        theta_ground = st[_THETA_TOUCH, m] + (THETA_GROUND - st[_THETA_TOUCH, m]) * ramp
+        theta_cmd = _limit(theta_air if air else theta_ground, THETA_LIMITS[0], THETA_LIMITS[1])
+        st[_THETA_CMD, m] = theta_cmd
+        S, prm = pids[_PITCH]
+        pitch_out = pid_sample(S, prm, m, theta_cmd, theta[m])
+        st[_PITCH_OUT, m] = pitch_out
+        st[_Q_CMD, m] = _limit(pitch_out - c[_L_K_PITCH_RATE] * q[m], -Q_MAX, Q_MAX)
+
+
+@njit(cache=True)
+def _commands(c, st, on_ground, u, theta, vd, q, chi, east, phi, psi, r, height, airspeed,
+              longitudinal, lateral, out):
+    """The rest of :meth:`Autopilot.step` once the pitch-rate loop has given u, for every
+    member: the cascade anti-windup, elevator, throttle and brake, then the lateral loops and
+    the steering on the ground, into the commands ``out`` (N, 6). ``chi`` is the course
+    (numpy's arctan2 of the ground velocity), ``c`` the constants (``_C_*``), ``st`` the state
+    rows, ``longitudinal`` the height, pitch, sink and speed PIDs and ``lateral`` the
+    cross-track, course, roll and ground roll PIDs, each (state, coefficients)."""
+    dt = c[_C_DT]
+    N = u.shape[0]
+    ground_roll = False  # the ground roll loop runs for all once anyone is low
+    for m in range(N):
+        ground_roll = ground_roll or on_ground[m] or height[m] < GROUND_ROLL_WAKE
+    for m in range(N):
+        air = not on_ground[m]
+        # cascade anti-windup: with the elevator on a stop the pitch-rate loop cannot deliver
+        # its command, so the pitch PI tracks the output that would have asked for the pitch
+        # rate flown (the inner loop's saturation is the outer loop's)
+        if c[_C_ANTI_WINDUP] > 0.0:
+            at_stop = u[m] <= c[_C_U_LO] or u[m] >= c[_C_U_HI]
+            st[_STOP_TIME, m] = st[_STOP_TIME, m] + dt if at_stop else 0.0
+            if st[_STOP_TIME, m] >= STOP_HOLD:
+                pid_applied(longitudinal[_PITCH][0], m, (1.0 + c[_C_K_PITCH_RATE]) * q[m])
+                # and the height PI the output that would have asked for the pitch flown
+                pid_applied(longitudinal[_HEIGHT][0], m,
+                            theta[m] - st[_SEG_FF, m] - c[_C_K_SINK] * vd[m])
+        # once the nose is down the elevator goes neutral: at roll-out speeds it has no
+        # authority left and the pitch loops would only wind up
+        out[m, C_ELEVATOR] = (0.0 if st[_T_GROUND, m] > c[_C_RELEASE]
+                              else c[_C_ELEVATOR_FF] - u[m])
+        out[m, C_THROTTLE] = st[_THR_AIR, m] if air else 0.0
+        out[m, C_BRAKE] = 1.0 if st[_T_GROUND, m] > BRAKE_DELAY else 0.0
+        # ---- lateral ---------------------------------------------------------------------
+        S, prm = lateral[_CROSS]
+        chi_cmd = pid_sample(S, prm, m, 0.0, east[m])
+        S, prm = lateral[_COURSE]
+        phi_air = pid_sample(S, prm, m, _wrap(chi_cmd - chi[m]), 0.0)
+        phi_cmd = phi_air if air else 0.0
+        S, prm = lateral[_ROLL]
+        roll_air = pid_sample(S, prm, m, phi_cmd, phi[m])
+        # on the ground the roll loop's gain is scheduled with the dynamic pressure,
+        # (V_land/V)² (at most AILERON_SCHEDULE_MAX): the aileron's authority falls with V²
+        # while the crosswind's sideslip, and with it the dihedral's rolling moment, grows as
+        # the aircraft slows; and an integral holds the wings level against that moment,
+        # which the proportional loop alone would balance only at some 10° of bank; until
+        # touchdown it tracks the aileron flown, so that it takes over without a bump
+        if ground_roll:
+            scale = 1.0 if air else _limit(
+                (c[_C_V_LAND] / np.maximum(airspeed[m], 1.0)) ** 2, 1.0, AILERON_SCHEDULE_MAX)
+            S, prm = lateral[_ROLL_GROUND]
+            roll_ground = pid_sample(S, prm, m, 0.0, phi[m])
+            roll = roll_air if air else roll_ground
+            aileron = _limit(roll * scale, -c[_C_AILERON], c[_C_AILERON])
+            pid_applied(S, m, aileron / scale)
+        else:
+            aileron = roll_air
+        out[m, C_AILERON] = aileron
+        st[_R_LOW, m] += c[_C_WASHOUT] * (r[m] - st[_R_LOW, m])
+        # positive rudder yaws the nose left (Cnδr < 0): δr = k_r r damps the yaw rate
+        yaw_damper = c[_C_YAW_DAMPER] * (r[m] - st[_R_LOW, m])
+        # on the ground: steer the heading (toward the centreline) with the nose wheel, and
+        # with the rudder while it still has authority
+        heading_err = _wrap(_limit(-0.02 * east[m], -0.1, 0.1) - psi[m])
+        steer_rudder = -2.0 * heading_err + 0.5 * r[m]
+        out[m, C_RUDDER] = _limit(yaw_damper if air else steer_rudder, -c[_C_RUDDER],
+                                  c[_C_RUDDER])
+        out[m, C_NOSE_STEER] = 0.0 if air else _limit(NOSE_STEER_GAIN * heading_err,
+                                                      -c[_C_STEER], c[_C_STEER])
 def _pi(g):
     """The proportional and integral part of a PID."""
     return PIDGains(g.kp, g.ti)
@@ -257,25 +447,48 @@ class Autopilot:
                   self.roll_ground, self.course, self.cross):
             c.reset()
         self.flaring = np.zeros(N, dtype=bool)
-        self.t_flare = np.zeros(N)
-        self.flare_height = np.full(N, np.nan)
-        self._sink0 = np.zeros(N)
-        self._thr0 = np.zeros(N)
-        self._thr = np.full(N, self.throttle_ff)
-        self.sink_cmd = np.zeros(N)
-        self._sink_f = np.zeros(N)  # the measured sink rate, low-passed
-        if self.flare is not None:
-            self._sink_a = self.dt / (self.flare.sink_filter + self.dt)
         self.on_ground = np.zeros(N, dtype=bool)
-        self.t_ground = np.zeros(N)
-        self.theta_touch = np.zeros(N)
-        self._r_low = np.zeros(N)
-        self._zeros = np.zeros(N)  # read-only references and measurements of the loops
-        self._ground_speed = np.full(N, self.track.ground_speed)
+        # the per-member numbers, one row each (the public ones are views of their rows)
+        st = self._state = np.zeros((_N_ROWS, N))
+        self.t_flare = st[_T_FLARE]
+        self.flare_height = st[_FLARE_HEIGHT]
+        self.flare_height[:] = np.nan
+        self._sink0, self._thr0, self._thr = st[_SINK0], st[_THR0], st[_THR]
+        self._thr[:] = self.throttle_ff
+        self.sink_cmd = st[_SINK_CMD]
+        self._sink_f = st[_SINK_F]  # the measured sink rate, low-passed
+        self.t_ground, self.theta_touch = st[_T_GROUND], st[_THETA_TOUCH]
+        self._r_low = st[_R_LOW]
+        self.q_cmd, self.theta_cmd = st[_Q_CMD], st[_THETA_CMD]
+        self._stop_time = st[_STOP_TIME]  # how long the inner loop's output has been on a stop
+        self._ones = np.ones(N)  # the flare's decay while nobody flares
         self._washout = self.dt / (WASHOUT + self.dt)  # the yaw damper's washout per period
-        self.q_cmd = np.zeros(N)
-        self.theta_cmd = np.zeros(N)
-        self._stop_time = np.zeros(N)  # how long the inner loop's output has been on a stop
+        fl = self.flare
+        if fl is not None:
+            self._sink_a = self.dt / (fl.sink_filter + self.dt)
+        track = self.track
+        lon = np.zeros(26)
+        lon[[_L_DT, _L_SHIFT, _L_ARRIVAL, _L_SHALLOW_START, _L_FF_LEVEL, _L_FF_STEEP,
+             _L_FF_SHALLOW, _L_MAIN_X, _L_MAIN_Z, _L_K_SINK, _L_THR_FF, _L_GROUND_SPEED,
+             _L_DEROTATION, _L_K_PITCH_RATE]] = [
+            self.dt, self.shift, track.arrival, track.shallow_start, self.theta_ff["level"],
+            self.theta_ff["steep"], self.theta_ff["shallow"], self.main_x, self.main_z,
+            self.k_sink, self.throttle_ff, track.ground_speed, self._derotation,
+            self.k_pitch_rate]
+        if fl is not None:
+            lon[[_L_FLARE, _L_WAKE, _L_SINK_A, _L_FL_MIN, _L_FL_MAX, _L_FL_TAU, _L_FL_TARGET,
+                 _L_SINK_FF, _L_PITCH_LO, _L_PITCH_HI, _L_THROTTLE_TIME, _L_V_MIN]] = [
+                1.0, fl.max_height + FLARE_WAKE, self._sink_a, fl.min_height, fl.max_height,
+                fl.time_constant, fl.sink_target, self.design.sink_feed_forward,
+                self.flare_pitch[0], self.flare_pitch[1], fl.throttle_time, self._v_min]
+        self._lon = lon
+        cmd = np.zeros(14)
+        cmd[:] = [self.dt, self._u_lo, self._u_hi, float(self.anti_windup), self.k_pitch_rate,
+                  self.k_sink, self._derotation + ELEVATOR_RELEASE, self.elevator_ff,
+                  self._v_land, self.aileron_limit, self._washout, self.design.yaw_damper,
+                  self.rudder_limit, self.steer_limit]
+        self._cmd = cmd
+        self._track = np.array(track.height_numbers)
         self.commands = np.zeros((N, N_CMD))
         self._primed = False
 
@@ -287,8 +500,8 @@ class Autopilot:
         """Bumpless start of the loops whose derivatives act on measurements."""
         self.height.prime(self.track_height(m["north"]), self.wheel_height(m))
         self.pitch.prime(m["theta"], m["theta"])
-        self._sink_f = np.array(m["vd"], dtype=float)
-        self.speed.prime(self._ground_speed, m["ground_speed"])
+        self._sink_f[:] = m["vd"]
+        self.speed.prime(np.full(self.batch, self.track.ground_speed), m["ground_speed"])
         self.roll.prime(np.zeros(self.batch), m["phi"])
         self.cross.prime(np.zeros(self.batch), m["east"])
         self._primed = True
@@ -297,138 +510,29 @@ class Autopilot:
         """Height of the main wheels from a measured height of the centre of gravity (default
         the height sensor's) and the attitude."""
         h = m["height"] if height is None else height
-        return (h - self.main_x * np.sin(m["theta"])
-                - self.main_z * np.cos(m["theta"]) * np.cos(m["phi"]))
-
-    def _flare(self, m: dict, h: np.ndarray, x_track: np.ndarray, air: np.ndarray,
-               theta_air: np.ndarray, thr_air: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The pitch command and throttle with the flare, from the measurements, the wheels'
-        height ``h`` and the position along the track: who starts it this period, the
-        sink-rate loop for those in it (:mod:`aimc.autoland.flare`)."""
-        fl, dt = self.flare, self.dt
-        self._sink_f += self._sink_a * (m["vd"] - self._sink_f)
-        sink = self._sink_f
-        self.sink_cmd = sink
-        if not (self.flaring.any() or np.any(h <= fl.max_height + FLARE_WAKE)):
-            # nobody near the flare: the sink-rate PI is not run (it tracks the pitch command
-            # for at least FLARE_WAKE of height, some seconds, before anyone flares)
-            return theta_air, thr_air
-        start = (~self.flaring & air & (x_track >= self.track.shallow_start)
-                 & (h <= fl.height(sink)))
-        if start.any():
-            self.flaring |= start
-            self._sink0 = np.where(start, sink, self._sink0)
-            self._thr0 = np.where(start, self._thr, self._thr0)
-            self.flare_height = np.where(start, h, self.flare_height)
-        self.t_flare = np.where(self.flaring, self.t_flare + dt, 0.0)
-        t = self.t_flare - dt  # 0 in the period the flare starts
-        self.sink_cmd = np.where(self.flaring, fl.sink_command(t, self._sink0), sink)
-        theta_sink = self.sink.advance(-self.sink_cmd, -sink)
-        theta = np.where(self.flaring, theta_sink, theta_air)
-        self.sink.applied(theta)
-        theta = np.where(self.flaring, _limit(
-            theta + self.design.sink_feed_forward * (self._sink0 - self.sink_cmd),
-            *self.flare_pitch), theta)
-        if fl.throttle_time > 0:
-            retard = np.maximum(1.0 - t / fl.throttle_time, 0.0)
-        else:
-            retard = 0.0
-        # no retard below the lowest airspeed: there the speed loop keeps the throttle
-        retarding = self.flaring & (m["airspeed"] >= self._v_min)
-        thr = np.where(retarding, self._thr0 * retard, thr_air)
-        return theta, thr
+        return wheel_height(h, m["theta"], m["phi"], self.main_x, self.main_z)
 
     def step(self, m: dict, wow: np.ndarray) -> np.ndarray:
         """One control period: measurements (:mod:`aimc.uav.sensors`) and weight-on-wheels in,
         commands (N, 6) out."""
-        dt = self.dt
         if not self._primed:
             self._prime(m)
-        newly = wow & ~self.on_ground
-        self.theta_touch = np.where(newly, m["theta"], self.theta_touch)
-        self.on_ground |= wow
-        self.t_ground = np.where(self.on_ground, self.t_ground + dt, 0.0)
-        air = ~self.on_ground
-        # ---- longitudinal ----------------------------------------------------------------
-        x = m["north"] + self.shift  # along the track
-        h_track = self.track.height(x)
-        seg_ff = np.where(x < self.track.arrival, self.theta_ff["level"],
-                          np.where(x < self.track.shallow_start, self.theta_ff["steep"],
-                                   self.theta_ff["shallow"]))
-        h_meas = self.wheel_height(m)
-        if self.flare is not None:
-            agl = m["agl"]
-            h_meas = np.where(np.isfinite(agl), self.wheel_height(m, agl), h_meas)
-        height_out = self.height.advance(h_track, h_meas)
-        theta_air = seg_ff + height_out + self.k_sink * m["vd"]  # −kp td dh/dt, dh/dt = −vd
-        v_meas = np.where(air, m["ground_speed"], self.track.ground_speed)
-        thr_air = self.throttle_ff + self.speed.advance(self._ground_speed, v_meas)
-        if self.flare is not None:
-            theta_air, thr_air = self._flare(m, h_meas, x, air, theta_air, thr_air)
-        self._thr = thr_air
-        ramp = _limit(self.t_ground / self._derotation, 0.0, 1.0)
-        theta_ground = self.theta_touch + (THETA_GROUND - self.theta_touch) * ramp
-        self.theta_cmd = _limit(np.where(air, theta_air, theta_ground), *THETA_LIMITS)
-        pitch_out = self.pitch.advance(self.theta_cmd, m["theta"])
-        self.q_cmd = _limit(pitch_out - self.k_pitch_rate * m["q"], -Q_MAX, Q_MAX)
-        u = self.inner.advance(self.q_cmd, m["q"])
-        # cascade anti-windup (``anti_windup=True``): with the elevator on a stop the pitch-rate
-        # loop cannot deliver its command, so the pitch PI tracks the output that would have
-        # asked for the pitch rate flown (the inner loop's saturation is the outer loop's)
-        if self.anti_windup:
-            at_stop = (u <= self._u_lo) | (u >= self._u_hi)
-            self._stop_time = np.where(at_stop, self._stop_time + dt, 0.0)
-            stop = self._stop_time >= STOP_HOLD
-            if stop.any():
-                self.pitch.applied(np.where(stop, (1.0 + self.k_pitch_rate) * m["q"],
-                                            pitch_out))
-                # and the height PI the output that would have asked for the pitch flown
-                self.height.applied(np.where(stop, m["theta"] - seg_ff - self.k_sink * m["vd"],
-                                             height_out))
-        # once the nose is down the elevator goes neutral: at roll-out speeds it has no
-        # authority left and the pitch loops would only wind up
-        elevator = np.where(self.t_ground > self._derotation + ELEVATOR_RELEASE, 0.0,
-                            self.elevator_ff - u)
-        throttle = np.where(air, thr_air, 0.0)
-        brake = np.where(self.t_ground > BRAKE_DELAY, 1.0, 0.0)
-        # ---- lateral ---------------------------------------------------------------------
-        chi = np.arctan2(m["ve"], m["vn"])
-        chi_cmd = self.cross.advance(self._zeros, m["east"])
-        phi_air = self.course.advance(_wrap(chi_cmd - chi), self._zeros)
-        phi_cmd = np.where(air, phi_air, 0.0)
-        # on the ground the roll loop's gain is scheduled with the dynamic pressure, (V_land/V)²
-        # (at most AILERON_SCHEDULE_MAX): the aileron's authority falls with V² while the
-        # crosswind's sideslip, and with it the dihedral's rolling moment, grows as the
-        # aircraft slows
-        # and an integral holds the wings level against that moment, which the proportional
-        # loop alone would balance only at some 10° of bank; until touchdown it tracks the
-        # aileron flown, so that it takes over without a bump
-        roll_air = self.roll.advance(phi_cmd, m["phi"])
-        if self.on_ground.any() or np.any(m["height"] < GROUND_ROLL_WAKE):
-            scale = np.where(air, 1.0, _limit(
-                (self._v_land / np.maximum(m["airspeed"], 1.0)) ** 2, 1.0,
-                AILERON_SCHEDULE_MAX))
-            roll = np.where(air, roll_air, self.roll_ground.advance(self._zeros, m["phi"]))
-            aileron = _limit(roll * scale, -self.aileron_limit, self.aileron_limit)
-            self.roll_ground.applied(aileron / scale)
+        longitudinal = (self.height.arrays, self.pitch.arrays, self.sink.arrays,
+                        self.speed.arrays)
+        # the flare's decay e^{−t/τ_f} at this period's flare time (numpy's exp, which the
+        # kernel cannot reproduce to the last bit): 1 for a flare that starts now
+        if self.flare is not None and self.flaring.any():
+            decay = self.flare.decay((self.t_flare + self.dt) - self.dt)
         else:
-            aileron = roll_air
-        self._r_low += self._washout * (m["r"] - self._r_low)
-        # positive rudder yaws the nose left (Cnδr < 0): δr = k_r r damps the yaw rate
-        yaw_damper = self.design.yaw_damper * (m["r"] - self._r_low)
-        # on the ground: steer the heading (toward the centreline) with the nose wheel, and with
-        # the rudder while it still has authority
-        heading_err = _wrap(_limit(-0.02 * m["east"], -0.1, 0.1) - m["psi"])
-        steer_rudder = -2.0 * heading_err + 0.5 * m["r"]
-        rudder = _limit(np.where(air, yaw_damper, steer_rudder), -self.rudder_limit,
-                         self.rudder_limit)
-        nose = np.where(air, 0.0, _limit(NOSE_STEER_GAIN * heading_err, -self.steer_limit,
-                                          self.steer_limit))
-        c = self.commands
-        c[:, C_ELEVATOR] = elevator
-        c[:, C_AILERON] = aileron
-        c[:, C_RUDDER] = rudder
-        c[:, C_THROTTLE] = throttle
-        c[:, C_BRAKE] = brake
-        c[:, C_NOSE_STEER] = nose
-        return c
+            decay = self._ones
+        _longitudinal(self._lon, self._track, self._state, self.flaring, self.on_ground,
+                      np.ascontiguousarray(wow), m["north"], m["height"], m["agl"], m["theta"],
+                      m["phi"], m["vd"], m["ground_speed"], m["airspeed"], m["q"], decay,
+                      longitudinal)
+        u = self.inner.advance(self.q_cmd, m["q"])
+        lateral = (self.cross.arrays, self.course.arrays, self.roll.arrays,
+                   self.roll_ground.arrays)
+        _commands(self._cmd, self._state, self.on_ground, u, m["theta"], m["vd"], m["q"],
+                  np.arctan2(m["ve"], m["vn"]), m["east"], m["phi"], m["psi"], m["r"],
+                  m["height"], m["airspeed"], longitudinal, lateral, self.commands)
+        return self.commands

@@ -68,12 +68,27 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import vectorize
 from scipy.optimize import brentq
 
 from .. import _checks
 
 #: The largest sink rate (m/s, in magnitude) that :meth:`Flare.duration` takes.
 MAX_SINK = 340.0
+
+
+@vectorize(["float64(float64, float64, float64, float64)"], cache=True)
+def flare_height(sink, min_height, max_height, time_constant):
+    """h_f = min(h_max, max(h_min, τ_f · sink)) (m) at a sink rate (m/s, positive down; a climb
+    counts as zero): :meth:`Flare.height`, a ufunc that compiled kernels call too."""
+    return np.minimum(max_height, np.maximum(min_height, time_constant * np.maximum(sink, 0.0)))
+
+
+@vectorize(["float64(float64, float64, float64)"], cache=True)
+def decayed_sink(sink0, sink_target, decay):
+    """s_cmd = s_td + (s₀ − s_td) · decay (m/s), decay = e^{−t/τ_f} (:meth:`Flare.decay`):
+    :meth:`Flare.sink_command`, a ufunc that compiled kernels call too."""
+    return sink_target + (sink0 - sink_target) * decay
 
 
 @dataclass(frozen=True)
@@ -128,14 +143,16 @@ class Flare:
     def height(self, sink):
         """The flare height h_f = min(h_max, max(h_min, τ_f · sink)) (m) at a sink rate (m/s,
         positive down; a climb counts as zero)."""
-        return np.minimum(self.max_height, np.maximum(
-            self.min_height, self.time_constant * np.maximum(sink, 0.0)))
+        return flare_height(sink, self.min_height, self.max_height, self.time_constant)
 
     def sink_command(self, t, sink0):
         """s_cmd(t) = s_td + (s₀ − s_td) e^{−t/τ_f} (m/s) at ``t`` s after the flare's start
         with the sink rate ``sink0`` then."""
-        return (self.sink_target
-                + (sink0 - self.sink_target) * np.exp(-np.asarray(t) / self.time_constant))
+        return decayed_sink(sink0, self.sink_target, self.decay(t))
+
+    def decay(self, t):
+        """e^{−t/τ_f} at ``t`` s after the flare's start."""
+        return np.exp(-np.asarray(t) / self.time_constant)
 
     def duration(self, sink0: float) -> float:
         """Time (s) the command takes from h_f(sink0) (a sink rate in m/s, at most

@@ -18,8 +18,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import vectorize
 
 from .. import _checks
+
+
+@vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
+def track_height(north, arrival_height, shallow_height, shallow_start, shallow_slope,
+                 steep_slope):
+    """The height (m) of :meth:`StandardTrack.height` at ``north`` (m) from the track's numbers:
+    a ufunc that compiled kernels call too."""
+    shallow = np.maximum(-north, 0.0) * shallow_slope
+    steep = shallow_height + (shallow_start - north) * steep_slope
+    return shallow if north >= shallow_start else np.minimum(steep, arrival_height)
 
 
 @dataclass(frozen=True)
@@ -61,11 +72,14 @@ class StandardTrack:
 
     def height(self, north) -> np.ndarray:
         """Track height (m) of the main wheels at ``north`` (m); 0 beyond the aim point."""
-        x = np.asarray(north, dtype=float)
-        shallow = np.maximum(-x, 0.0) * self.shallow_slope
-        steep = self.shallow_height + (self.shallow_start - x) * self.steep_slope
-        h = np.where(x >= self.shallow_start, shallow, np.minimum(steep, self.arrival_height))
-        return h
+        return track_height(np.asarray(north, dtype=float), *self.height_numbers)
+
+    @property
+    def height_numbers(self) -> tuple[float, ...]:
+        """The numbers :func:`track_height` takes after ``north``: the arrival and shallow
+        heights, the shallow segment's start and the two slopes."""
+        return (self.arrival_height, self.shallow_height, self.shallow_start, self.shallow_slope,
+                self.steep_slope)
 
     def sink_rate(self, north) -> np.ndarray:
         """The track's sink rate (m/s, positive down) at ``north`` when flown at ground speed."""

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import prange
+from numba import njit, prange
 
 from .. import _checks
 from .._jit import kernel
@@ -32,35 +32,49 @@ from ._base import BatchController
 _I, _D, _YP, _RP, _W, _E, _WL, _UA = range(8)
 
 
-@kernel
-def _pid_kernel(S, prm, r, y, u):
-    """One PID sample for every member; prm = [kp, ki_dt, ad, bd, b, c, lag_a, lag_b, lo, hi,
-    bt (dt/tt), clamping]. A zero state is the controller at rest (all past signals zero), so
-    the first sample needs no special case."""
+@njit(cache=True, inline="always")
+def pid_sample(S, prm, m, r, y):
+    """One PID sample of member ``m`` (state row ``S[m]``, coefficients ``prm`` as for
+    :func:`_pid_kernel`) with set point ``r`` and measurement ``y``; returns u. The step of
+    :class:`PID`, for kernels that fuse several loops into one pass (:attr:`PID.arrays`)."""
     kp, ki_dt, ad, bd, b, c = prm[0], prm[1], prm[2], prm[3], prm[4], prm[5]
     lag_a, lag_b, lo, hi, bt, clamping = prm[6], prm[7], prm[8], prm[9], prm[10], prm[11]
+    # the integral update of the previous sample, now that the applied input is known
+    e_prev = S[m, _E]
+    w_prev = S[m, _WL]
+    if clamping > 0.0:
+        saturated = S[m, _UA] != w_prev
+        if not (saturated and e_prev * (w_prev - S[m, _UA]) > 0.0):
+            S[m, _I] += ki_dt * e_prev
+    else:
+        S[m, _I] += ki_dt * e_prev + bt * (S[m, _UA] - w_prev)
+    S[m, _D] = ad * S[m, _D] - bd * ((c * S[m, _RP] - S[m, _YP]) - (c * r - y))
+    p = kp * (b * r - y)
+    v = p + S[m, _I] + S[m, _D]
+    w = lag_a * S[m, _W] + lag_b * v
+    S[m, _W] = w
+    um = min(max(w, lo), hi)
+    S[m, _E] = r - y
+    S[m, _WL] = w
+    S[m, _UA] = um
+    S[m, _YP] = y
+    S[m, _RP] = r
+    return um
+
+
+@njit(cache=True, inline="always")
+def pid_applied(S, m, u):
+    """Member ``m`` of a PID's state ``S`` applied ``u`` (:meth:`PID.applied`)."""
+    S[m, _UA] = u
+
+
+@kernel
+def _pid_kernel(S, prm, r, y, u):
+    """One PID sample for every member (:func:`pid_sample`); prm = [kp, ki_dt, ad, bd, b, c,
+    lag_a, lag_b, lo, hi, bt (dt/tt), clamping]. A zero state is the controller at rest (all
+    past signals zero), so the first sample needs no special case."""
     for m in prange(r.shape[0]):
-        # the integral update of the previous sample, now that the applied input is known
-        e_prev = S[m, _E]
-        w_prev = S[m, _WL]
-        if clamping > 0.0:
-            saturated = S[m, _UA] != w_prev
-            if not (saturated and e_prev * (w_prev - S[m, _UA]) > 0.0):
-                S[m, _I] += ki_dt * e_prev
-        else:
-            S[m, _I] += ki_dt * e_prev + bt * (S[m, _UA] - w_prev)
-        S[m, _D] = ad * S[m, _D] - bd * ((c * S[m, _RP] - S[m, _YP]) - (c * r[m] - y[m]))
-        p = kp * (b * r[m] - y[m])
-        v = p + S[m, _I] + S[m, _D]
-        w = lag_a * S[m, _W] + lag_b * v
-        S[m, _W] = w
-        um = min(max(w, lo), hi)
-        u[m] = um
-        S[m, _E] = r[m] - y[m]
-        S[m, _WL] = w
-        S[m, _UA] = um
-        S[m, _YP] = y[m]
-        S[m, _RP] = r[m]
+        u[m] = pid_sample(S, prm, m, r[m], y[m])
 
 
 class PID(BatchController):
@@ -139,6 +153,13 @@ class PID(BatchController):
         """One sample, unchecked (see :class:`~aimc.controllers._base.BatchController`)."""
         self._kernel(self._S, self._prm, r, y, self._u)
         return self._u
+
+    @property
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(state (N, 8), coefficients): what :func:`pid_sample` steps, for kernels that run
+        this PID inside their own loop over the batch (valid until the next ``reset`` or
+        ``set_gains``)."""
+        return self._S, self._prm
 
     def prime(self, r, y) -> None:
         """Start without a bump from the current signals: the previous set point and
