@@ -185,6 +185,54 @@ def supervise_kernel(theta, err, phi, y, J, weight, margin, na, pole_limit, gain
         counts[status[m]] += 1
 
 
+@kernel
+def regressor_kernel(u_hist, y, filtered, nk, rho, beta, hp, lp, last, uf_hist, y_hist, phi,
+                     y_data):
+    """The estimator's data for every member: φ(k−1) = [−y(k−1) …, u(k−nk) …] into ``phi`` and
+    y(k) into ``y_data``, then y(k) into the past outputs ``y_hist``. u(k−1) is ``u_hist[:, 0]``
+    (the applied inputs). With ``filtered`` both pass through the same filter L (the module
+    docstring): a first-order high-pass (1 − q⁻¹)/(1 − ρ q⁻¹) (``hp``, (2, N), of u and y;
+    ``last`` their last raw samples), then, with ``beta`` ≥ 0, two first-order low-pass
+    sections (1 − β)/(1 − β q⁻¹) (``lp``, (2, 2, N)); the filtered inputs are kept in
+    ``uf_hist``. Unfiltered, the inputs come from ``u_hist`` and y(k) is ``y``."""
+    N, na = y_hist.shape
+    nb = phi.shape[1] - na
+    for m in prange(N):
+        if filtered:
+            uf = u_hist[m, 0]  # u(k−1)
+            yf = y[m]
+            hp[0, m] = rho * hp[0, m] + (uf - last[0, m])
+            hp[1, m] = rho * hp[1, m] + (yf - last[1, m])
+            last[0, m] = uf
+            last[1, m] = yf
+            uf = hp[0, m]
+            yf = hp[1, m]
+            if beta >= 0.0:
+                for i in range(2):
+                    lp[0, i, m] = beta * lp[0, i, m] + (1.0 - beta) * hp[i, m]
+                for i in range(2):
+                    lp[1, i, m] = beta * lp[1, i, m] + (1.0 - beta) * lp[0, i, m]
+                uf = lp[1, 0, m]
+                yf = lp[1, 1, m]
+            for j in range(uf_hist.shape[1] - 1, 0, -1):
+                uf_hist[m, j] = uf_hist[m, j - 1]
+            if uf_hist.shape[1]:
+                uf_hist[m, 0] = uf
+            for j in range(nb):
+                phi[m, na + j] = uf_hist[m, nk - 1 + j]
+        else:
+            yf = y[m]
+            for j in range(nb):
+                phi[m, na + j] = u_hist[m, nk - 1 + j]
+        for i in range(na):
+            phi[m, i] = -y_hist[m, i]
+        for i in range(na - 1, 0, -1):
+            y_hist[m, i] = y_hist[m, i - 1]
+        if na:
+            y_hist[m, 0] = yf
+        y_data[m] = yf
+
+
 def _embed(model: ARX, na: int, nb: int, nk: int) -> np.ndarray:
     """θ of ``model`` in the structure (na, nb, nk), padding with zeros."""
     if na < model.na or nk > model.nk or nk + nb < model.nk + model.nb:
@@ -414,6 +462,8 @@ class AIMC(IMC):
         self._hp = np.zeros((2, N))  # high-pass outputs of u, y
         self._lp = np.zeros((2, 2, N))  # the two low-pass sections of u, y
         self._last = np.zeros((2, N))  # last raw u, y
+        self._y_data = np.zeros(N)  # the estimator's y(k)
+        self._regressor = regressor_kernel.pick(N)
         self._status = np.zeros(N, dtype=np.int64)
         self._counts = np.zeros(len(STATUS), dtype=np.int64)
         self._alpha = np.full(N, self.design.alpha)
@@ -432,40 +482,17 @@ class AIMC(IMC):
         self.log = {"ym": self._ym, "dhat": self._dh, "lam": self._lam,
                     "theta": self.rls.theta_view, "status": self._status}
 
-    def _filter_data(self, u, y):
-        """The same filter L on u and y: a first-order high-pass (1 − q⁻¹)/(1 − ρ q⁻¹), then,
-        with a low-pass corner, two first-order low-pass sections (1 − β)/(1 − β q⁻¹)."""
-        hp, rho = self._hp, self._hp_pole
-        hp[0] = rho * hp[0] + (u - self._last[0])
-        hp[1] = rho * hp[1] + (y - self._last[1])
-        self._last[0], self._last[1] = u, y
-        if self._lp_pole is None:
-            return hp[0], hp[1]  # views, read within this sample
-        lp, b = self._lp, self._lp_pole
-        lp[0] = b * lp[0] + (1.0 - b) * hp
-        lp[1] = b * lp[1] + (1.0 - b) * lp[0]
-        return lp[1, 0], lp[1, 1]
-
     def _estimate(self, y) -> np.ndarray:
-        """Step 1: φ(k−1) from the measured outputs and applied inputs (filtered if asked),
-        then the RLS update with y(k); returns the estimator's y(k)."""
+        """Step 1: φ(k−1) from the measured outputs and applied inputs (filtered if asked,
+        :func:`regressor_kernel`), then the RLS update with y(k); returns the estimator's
+        y(k)."""
         m = self.model
-        na, nk, nb = m.na, m.nk, m.nb
-        if self.prefilter is None:
-            u_data, y_data = self._u_hist, y
-        else:
-            uf, yf = self._filter_data(self._u_hist[:, 0], y)  # u(k−1), y(k)
-            if self._uf_hist.shape[1]:
-                self._uf_hist[:, 1:] = self._uf_hist[:, :-1]
-                self._uf_hist[:, 0] = uf
-            u_data, y_data = self._uf_hist, yf
-        np.negative(self._y_hist, out=self._phi[:, :na])
-        self._phi[:, na:] = u_data[:, nk - 1: nk - 1 + nb]
-        self.rls.advance(self._phi, y_data)
-        if na:
-            self._y_hist[:, 1:] = self._y_hist[:, :-1]
-            self._y_hist[:, 0] = y_data
-        return y_data
+        lp = -1.0 if self._lp_pole is None else self._lp_pole
+        self._regressor(self._u_hist, y, self.prefilter is not None, m.nk, self._hp_pole, lp,
+                        self._hp, self._lp, self._last, self._uf_hist, self._y_hist,
+                        self._phi, self._y_data)
+        self.rls.advance(self._phi, self._y_data)
+        return self._y_data
 
     def advance(self, r, y):
         """One sample, unchecked (see :class:`~aimc.controllers._base.BatchController`)."""
