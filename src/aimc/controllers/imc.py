@@ -190,12 +190,21 @@ class IMC(BatchController):
         now: an (N,) array, a float for an unbatched controller (the fixed model's for IMC, the
         adopted estimate's for :class:`~aimc.AIMC`)."""
         w = _checks.positive("w", w)
-        zinv = np.exp(-1j * w * self.dt)
-        na, nb = self._a.shape[1], self._b.shape[1]
-        a = 1.0 + self._a @ zinv ** np.arange(1, na + 1)
-        b = self._b @ zinv ** np.arange(nb)
+        za, zb = self._powers(w)
+        a = 1.0 + self._a @ za
+        b = self._b @ zb
         g = np.broadcast_to(np.abs(b) / np.abs(a), (self.size,))
         return float(g[0]) if self.batch is None else g.copy()
+
+    def _powers(self, w: float) -> tuple[np.ndarray, np.ndarray]:
+        """z⁻ⁱ at z = e^{jω dt} for the powers of A (1 … na) and of B (0 … nb − 1), kept for
+        the last ω asked (a recorder asks for the same one every sample)."""
+        if getattr(self, "_powers_w", None) != w:
+            zinv = np.exp(-1j * w * self.dt)
+            na, nb = self._a.shape[1], self._b.shape[1]
+            self._powers_at = (zinv ** np.arange(1, na + 1), zinv ** np.arange(nb))
+            self._powers_w = w
+        return self._powers_at
 
     def closed_loop_reference(self, r: np.ndarray) -> np.ndarray:
         """The designed response ``G+ f r`` to a reference sequence r (samples along axis 0)."""

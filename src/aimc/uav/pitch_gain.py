@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import prange
+from numba import njit, prange
 
 from .. import _checks
 from .._jit import kernel
@@ -84,6 +84,46 @@ def pitch_rate_gain(P, airspeed, alpha, height, w: float) -> np.ndarray:
         Frequency (rad/s, > 0).
     """
     w = _checks.positive("w", w)
+    arrays = _ready(P, airspeed, alpha, height)
+    PP, V, a, h = _checked(P, airspeed, alpha, height) if arrays is None else arrays
+    out = np.empty(V.size)
+    _gain_kernel.pick(V.size)(PP, V, a, h, float(w), out)
+    return out
+
+
+@njit(cache=True)
+def _in_range(PP, V, a, h):
+    """Whether every entry is finite, every height inside the modelled atmosphere, every angle
+    of attack within ±π and every airspeed at most :data:`MAX_SPEED` (what :func:`_checked`
+    refuses, without the message)."""
+    for k in range(V.shape[0]):
+        if not (np.isfinite(V[k]) and np.isfinite(a[k]) and H_MIN <= h[k] <= H_TOP
+                and abs(a[k]) <= math.pi and V[k] <= MAX_SPEED):
+            return False
+    for x in PP.flat:
+        if not np.isfinite(x):
+            return False
+    return True
+
+
+def _ready(P, airspeed, alpha, height):
+    """(P, airspeed, alpha, height) as they are when they are already what the kernel takes
+    — C-contiguous float64 arrays (N, N_PARAMS) or (1, N_PARAMS) and (N,), all valid — else
+    None (then :func:`_checked` converts and checks them)."""
+    arrays = (P, airspeed, alpha, height)
+    if not all(type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous
+               for x in arrays):
+        return None
+    N = airspeed.shape
+    if (P.ndim != 2 or P.shape[1] != N_PARAMS or len(N) != 1 or P.shape[0] not in (1, N[0])
+            or alpha.shape != N or height.shape != N or not _in_range(*arrays)):
+        return None
+    return arrays
+
+
+def _checked(P, airspeed, alpha, height):
+    """The parameter vectors (M, N_PARAMS) and the (N,) airspeed, alpha and height as the
+    kernel takes them, or the error that names what is wrong (:func:`pitch_rate_gain`)."""
     V = np.atleast_1d(_checks.finite_array("airspeed", airspeed)).astype(float)
     a = np.atleast_1d(_checks.finite_array("alpha", alpha)).astype(float)
     h = np.atleast_1d(_checks.finite_array("height", height)).astype(float)
@@ -103,6 +143,4 @@ def pitch_rate_gain(P, airspeed, alpha, height, w: float) -> np.ndarray:
         raise ValueError(f"P must be one parameter vector of {N_PARAMS} numbers "
                          f"(AircraftParams.vector()) or one per aircraft, ({V.size}, "
                          f"{N_PARAMS}); got shape {np.shape(P)}")
-    out = np.empty(V.size)
-    _gain_kernel.pick(V.size)(np.ascontiguousarray(PP), V, a, h, float(w), out)
-    return out
+    return np.ascontiguousarray(PP), V, a, h
