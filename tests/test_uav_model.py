@@ -581,3 +581,34 @@ def test_aircraft_arguments_are_checked():
         Aircraft(PARAMS, batch=4, seed=2**63 - 2)
     with pytest.raises(TypeError, match="sensors must be True or False"):
         Aircraft(PARAMS, sensors="no")
+
+
+def test_the_multi_threaded_builds_compile_and_agree_with_the_serial_ones():
+    """Batches of PARALLEL_BATCH and more fly the parallel builds (whose prange index once made
+    the row index min(k, last) a float, so that they did not compile)."""
+    from aimc.uav.dynamics import integrate, observe_kernel
+    from aimc.uav.pitch_gain import _gain_kernel
+
+    N = 8
+    rng = np.random.default_rng(3)
+    X = np.tile(LANDING.state, (N, 1))
+    X[:, X_U: X_W + 1] += rng.normal(0.0, 1.0, (N, 3))
+    X[:, X_PD] = -rng.uniform(0.2, 2.0, N)  # some wheels on the runway
+    C = np.tile(CMD, (N, 1))
+    W, G = np.tile([6.0, 10.0, 0.0], (N, 1)), rng.normal(0.0, 1.0, (N, 3))
+    P = Aircraft(PARAMS, batch=N).P
+    serial, parallel = X.copy(), X.copy()
+    for _ in range(20):
+        integrate.serial(serial, C, W, G, P, 0.01, 4, np.zeros((N, 5, N_STATE)))
+        integrate.parallel(parallel, C, W, G, P, 0.01, 4, np.zeros((N, 5, N_STATE)))
+    # (fast-math builds: the threaded one may round differently)
+    np.testing.assert_allclose(parallel, serial, rtol=1e-12, atol=1e-12)
+    obs = [np.zeros((N, 7)), np.zeros((N, 7))]
+    observe_kernel.serial(serial, W, G, P, obs[0])
+    observe_kernel.parallel(serial, W, G, P, obs[1])
+    assert np.array_equal(obs[0], obs[1])
+    gains = [np.zeros(N), np.zeros(N)]
+    V, alpha, h = np.full(N, 45.0), rng.uniform(0.0, 0.1, N), np.full(N, 30.0)
+    _gain_kernel.serial(P, V, alpha, h, 5.0, gains[0])
+    _gain_kernel.parallel(P, V, alpha, h, 5.0, gains[1])
+    assert np.array_equal(gains[0], gains[1])

@@ -439,7 +439,7 @@ def integrate(X, C, W, Gust, PP, h, stages, K):
     """
     last = PP.shape[0] - 1
     for k in prange(X.shape[0]):
-        P = PP[min(k, last)]
+        P = PP[k] if k < last else PP[last]  # (min(k, last) is a float in a prange)
         (m, inv_m, S, b, c, ixx, iyy, izz, ixz, gravity, aero_on, thrust_on, gear_on, c0,
          inv_tau_e, inv_tau_a, inv_tau_r, inv_tau_t, thrust_k, inv_vmax, slip2,
          steer_limit) = _constants(P)
@@ -577,7 +577,7 @@ def observe_kernel(X, W, Gust, PP, out):
     :func:`integrate`."""
     last = PP.shape[0] - 1
     for k in prange(X.shape[0]):
-        P = PP[min(k, last)]
+        P = PP[k] if k < last else PP[last]  # (min(k, last) is a float in a prange)
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm(X[k, X_Q0], X[k, X_Q1], X[k, X_Q2],
                                                           X[k, X_Q3])
         ur, vr, wr = air_velocity(X[k, X_U], X[k, X_V], X[k, X_W], r00, r01, r02, r10, r11, r12,

@@ -38,7 +38,7 @@ _H_DE = 1e-3  # rad
 def _gain_kernel(PP, airspeed, alpha, height, w, out):
     last = PP.shape[0] - 1
     for k in prange(airspeed.shape[0]):
-        P = PP[min(k, last)]
+        P = PP[k] if k < last else PP[last]  # (min(k, last) is a float in a prange)
         V, a0 = airspeed[k], alpha[k]
         if V < MIN_AIRSPEED:
             out[k] = np.nan
