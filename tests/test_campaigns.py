@@ -467,3 +467,17 @@ def test_progress_without_a_terminal_is_a_line_at_every_tenth():
     q = _Progress(total=40, initial=0, quiet=True, stream=quiet)
     q.update(40)
     assert quiet.getvalue() == ""
+
+
+def test_a_second_run_on_a_directory_in_use_is_refused(tmp_path):
+    store = CampaignDir(tmp_path / "busy")
+    with store.locked():
+        probe = subprocess.run(
+            [sys.executable, "-c", "import sys; from aimc.cli import main; sys.exit(main())",
+             "campaign", "run", str(write_spec(tmp_path)), "--out", str(tmp_path / "busy")],
+            capture_output=True, text=True, timeout=120)
+        assert probe.returncode == cli.USAGE
+        assert "is in use by another aimc campaign run" in probe.stderr
+    with store.locked():  # free again once the holder is done
+        pass
+    assert not (tmp_path / "busy" / "campaign.json").exists()

@@ -206,8 +206,9 @@ def run_campaign(spec: CampaignSpec, out, *, scheduler: str | None = None,
     Raises
     ------
     ValueError
-        For a directory that holds another campaign, a bad ``chunk`` or ``workers``, or a
-        scheduler that cannot be reached or whose workers lack aimc.
+        For a directory that holds another campaign or that another run is using, a bad
+        ``chunk`` or ``workers``, or a scheduler that cannot be reached or whose workers lack
+        aimc.
     KeyboardInterrupt
         On Ctrl-C or SIGTERM, after the finished chunks are on disk.
     """
@@ -225,17 +226,17 @@ def run_campaign(spec: CampaignSpec, out, *, scheduler: str | None = None,
     quiet = _checks.boolean("quiet", quiet)
     stream = sys.stderr if stream is None else stream
     store = CampaignDir(out)
-    store.prepare(spec)
-    finished = store.finished()
-    todo = plan(spec, finished, chunk)
-    wanted = spec.landings * len(spec.cells)
-    summary = RunSummary(wanted=wanted, already=wanted - sum(len(p) for _, p in todo))
-    t0 = time.perf_counter()
-    if todo:
-        with _sigterm_as_interrupt(), _dask_client(scheduler, workers, client) as c:
-            _run_chunks(c, spec, store, todo, summary, quiet, stream, t0)
-    summary.seconds = time.perf_counter() - t0
-    store.clear_failures(store.finished())
+    with store.locked():
+        store.prepare(spec)
+        todo = plan(spec, store.finished(), chunk)
+        wanted = spec.landings * len(spec.cells)
+        summary = RunSummary(wanted=wanted, already=wanted - sum(len(p) for _, p in todo))
+        t0 = time.perf_counter()
+        if todo:
+            with _sigterm_as_interrupt(), _dask_client(scheduler, workers, client) as c:
+                _run_chunks(c, spec, store, todo, summary, quiet, stream, t0)
+        summary.seconds = time.perf_counter() - t0
+        store.clear_failures(store.finished())
     return summary
 
 

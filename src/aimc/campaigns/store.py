@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -127,6 +128,32 @@ class CampaignDir:
         self.path = Path(path)
         self.results = self.path / "results"
         self.failures = self.path / "failures"
+
+    @contextlib.contextmanager
+    def locked(self):
+        """Hold the directory (created if need be) for one run: a second run on it, from this
+        machine or another sharing the disk, is refused while this one lasts. The lock is the
+        operating system's (``flock`` on ``DIR/.lock``), so it goes with the process, however
+        that ends."""
+        if self.path.exists() and not self.path.is_dir():
+            raise ValueError(f"--out {str(self.path)!r} is a file, not a directory")
+        self.path.mkdir(parents=True, exist_ok=True)
+        lock = self.path / ".lock"
+        with open(lock, "a") as fh:
+            try:
+                import fcntl
+            except ImportError:  # no flock here: one run at a time is then the user's to keep
+                yield
+                return
+            try:
+                fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise ValueError(f"{self.path} is in use by another aimc campaign run (it holds "
+                                 f"{lock}); wait for it to end or stop it") from None
+            try:
+                yield
+            finally:
+                fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
     def prepare(self, spec: CampaignSpec) -> bool:
         """Start the campaign here, or check that ``spec`` continues the one here; True if it
