@@ -25,7 +25,7 @@ from aimc.autoland import design_autopilot, fly
 from aimc.campaigns import chunk as chunk_module
 from aimc.campaigns import load_results, load_spec, parse_spec, run_campaign, summarise
 from aimc.campaigns.chunk import MAX_CHUNK, fly_chunk
-from aimc.campaigns.runner import DEFAULT_CHUNK, plan
+from aimc.campaigns.runner import DEFAULT_CHUNK, missing, plan
 from aimc.campaigns.seeds import landing_seeds, sampled_winds
 from aimc.campaigns.spec import WindSample
 from aimc.campaigns.store import COLUMNS, CampaignDir
@@ -115,6 +115,11 @@ BAD_SPECS = [
     (lambda s: s["campaign"].update(aircraft=3), r"\[campaign\] aircraft must be 'uav200' or"),
     (lambda s: s["campaign"].update(aircraft="missing.toml"),
      r"\[campaign\] aircraft 'missing.toml' cannot be read"),
+    (lambda s: s["campaign"].update(aircraft="/dev/zero"),
+     r"\[campaign\] aircraft '/dev/zero' cannot be read as a text file .*not a file"),
+    (lambda s: s["campaign"].update(aircraft="a\0b"), r"\[campaign\] aircraft 'a\\x00b'"),
+    (lambda s: s["grid"].update(wind=[[10**400, 0, 0]]), r"\[grid\] wind must be a number in "
+                                                         r"\[-25, 25\]"),
     (lambda s: s["grid"].update(speed=[1]), r"unknown key \[grid\] speed"),
     (lambda s: s["grid"].update(controller=[]), r"\[grid\] controller must be a non-empty list"),
     (lambda s: s["grid"].update(controller="aimc"), r"\[grid\] controller must be a non-empty "
@@ -151,6 +156,8 @@ BAD_SPECS = [
      r"\[sample\] wind_max must be a number in \(0, 25\]"),
     (lambda s: (s["grid"].pop("wind"), s.update(sample={"wind_scale": 20, "wind_max": 0.5})),
      r"\[sample\] wind_max = 0.5 m/s keeps .* it must keep at least 1 %"),
+    (lambda s: (s["grid"].pop("wind"), s.update(sample={"wind_scale": 10**400})),
+     r"\[sample\] wind_scale must be a number in \(0, 25\]"),
     (lambda s: (s["grid"].pop("wind"), s.update(sample={"wind_scale": 4, "gusts": 1})),
      r"unknown key \[sample\] gusts"),
 ]
@@ -299,7 +306,7 @@ def test_raising_landings_extends_and_other_changes_are_refused(tmp_path, refere
     assert json.loads((folder / "out" / "campaign.json").read_text())["landings"] == 8
     nothing = run_campaign(more, folder / "out", client=cluster, quiet=True)
     assert (nothing.flown, nothing.already) == (0, 16)
-    with pytest.raises(ValueError, match="its spec differs in seed"):
+    with pytest.raises(ValueError, match=r"its spec differs in \[campaign\] seed"):
         run_campaign(load_spec(write_spec(tmp_path, landings=8, seed=4)), folder / "out",
                      client=cluster)
     with pytest.raises(ValueError, match=r"holds 8 landings per cell; .* landings = 6 would drop"):
@@ -357,11 +364,18 @@ def test_a_chunk_that_raises_is_retried_once_then_recorded(tmp_path, monkeypatch
     report = summarise(tmp_path / "out")
     assert [f["cell"] for f in report["failures"]] == [bad.label]
     assert [c["landings"] for c in report["cells"]] == [4, 2]
-    assert plan(spec, CampaignDir(tmp_path / "out").finished(), 10) == [(bad, [2, 3])]
+    assert list(plan(spec, CampaignDir(tmp_path / "out").finished(), 10)) == [(bad, [2, 3])]
+    monkeypatch.setattr(chunk_module, "fly", lambda *a, **kw: real(*a, **{**kw, "t_max": 1.0}))
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as lc, Client(lc) as client:
+        again = run_campaign(spec, tmp_path / "out", client=client, chunk=2, quiet=True)
+    assert (again.flown, again.failed, again.already) == (2, 0, 6)
+    assert not list((tmp_path / "out" / "failures").glob("*.json"))  # cleared
+    assert summarise(tmp_path / "out")["failures"] == []
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
-@pytest.mark.parametrize("how", ["SIGTERM", "lost machine"])
+@pytest.mark.parametrize("how", ["SIGTERM", "Ctrl-C", "lost machine"])
 def test_an_interrupted_run_keeps_every_finished_landing_and_a_rerun_completes(tmp_path,
                                                                               reference, how):
     """SIGTERM to ``aimc campaign run``, or SIGKILL to it and its workers at once (a machine
@@ -379,18 +393,22 @@ def test_an_interrupted_run_keeps_every_finished_landing_and_a_rerun_completes(t
     while time.time() < deadline and proc.poll() is None and not any(
             (out / "results").glob("*.parquet") if (out / "results").is_dir() else []):
         time.sleep(0.1)
-    if how == "SIGTERM":
-        proc.send_signal(signal.SIGTERM)
+    if how != "lost machine":
+        if how == "SIGTERM":
+            proc.send_signal(signal.SIGTERM)
+        else:  # a terminal's Ctrl-C reaches the whole process group, the workers too
+            os.killpg(proc.pid, signal.SIGINT)
         _, err = proc.communicate(timeout=120)
         assert proc.returncode == cli.INTERRUPTED, err
         assert "interrupted; the finished chunks are kept" in err
+        assert "Traceback" not in err and "ERROR" not in err, err
     else:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.communicate(timeout=120)
         assert proc.returncode == -signal.SIGKILL
     partial = rows(out)
     assert 0 < len(partial) < 12
-    if how == "SIGTERM":
+    if how != "lost machine":
         assert not [p for p in (out / "results").iterdir() if not p.name.endswith(".parquet")]
     done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == cli.OK, done.stderr
@@ -481,3 +499,76 @@ def test_a_second_run_on_a_directory_in_use_is_refused(tmp_path):
     with store.locked():  # free again once the holder is done
         pass
     assert not (tmp_path / "busy" / "campaign.json").exists()
+
+
+def test_plan_flies_the_gaps_in_chunks_whatever_was_finished_before():
+    spec = parse_spec({"campaign": {"name": "p", "landings": 23}, "grid": {}})
+    cell = spec.cells[0]
+    done = np.array([0, 1, 2, 5, 6, 7, 8, 9, 15, 22, 40])  # 40: beyond landings, ignored
+    chunks = list(plan(spec, {cell.label: done}, 4))
+    expected = [i for i in range(23) if i not in set(done.tolist())]
+    assert [i for _, part in chunks for i in part] == expected
+    assert [len(p) for _, p in chunks] == [4, 4, 4, 1] and all(c is cell for c, _ in chunks)
+    assert missing(spec, {cell.label: done}) == len(expected)
+    assert list(plan(spec, {}, 10))[-1] == (cell, list(range(20, 23)))
+
+
+def test_a_cluster_without_workers_or_without_aimc_is_refused_before_anything_is_written(
+        tmp_path, monkeypatch):
+    from distributed import Client, LocalCluster
+
+    from aimc.campaigns import runner
+
+    spec = load_spec(write_spec(tmp_path, landings=2))
+    monkeypatch.setattr(runner, "WORKER_WAIT", 1.0)
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=None) as lc, \
+            Client(lc) as client:
+        with pytest.raises(ValueError, match=r"has no workers after 1 s; start some"):
+            run_campaign(spec, tmp_path / "none", client=client, quiet=True)
+    assert not (tmp_path / "none" / "campaign.json").exists()
+    with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as lc, \
+            Client(lc) as client:
+        def missing_aimc():
+            raise Exception('ModuleNotFoundError("No module named \'aimc\'")')
+
+        monkeypatch.setattr(runner, "_worker_check", missing_aimc)
+        with pytest.raises(ValueError, match=r"cannot import aimc .*install aimc on every"):
+            run_campaign(spec, tmp_path / "bare", client=client, quiet=True)
+        monkeypatch.setattr(runner, "_worker_check", lambda: "0.0.0")
+        with pytest.raises(ValueError, match=r"has aimc 0.0.0, this process .* the same "
+                                             r"version"):
+            run_campaign(spec, tmp_path / "old", client=client, quiet=True)
+    for name in ("bare", "old"):
+        assert not (tmp_path / name / "campaign.json").exists()
+
+
+def test_a_lost_cluster_stops_the_run_without_recording_false_failures(tmp_path):
+    from distributed import Client, LocalCluster
+
+    from aimc.campaigns.runner import ClusterLost
+
+    spec = parse_spec({"campaign": {"name": "l", "landings": 12},
+                       "grid": {"controller": ["aimc", "pid"]}})
+    out = tmp_path / "out"
+    lc = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None)
+    client = Client(lc)
+    result = {}
+
+    def go():
+        try:
+            result["summary"] = run_campaign(spec, out, client=client, chunk=1, quiet=True)
+        except BaseException as exc:
+            result["error"] = exc
+
+    run = threading.Thread(target=go, daemon=True)
+    run.start()
+    deadline = time.time() + 180
+    while time.time() < deadline and not list(out.glob("results/*.parquet")):
+        time.sleep(0.05)
+    lc.close()
+    run.join(timeout=120)
+    client.close()
+    assert isinstance(result.get("error"), ClusterLost), result
+    assert not list(out.glob("failures/*.json"))
+    assert 1 <= len(rows(out)) < 24

@@ -682,21 +682,36 @@ def _landing_figure(res, out: Path) -> Path:
     return path
 
 
-def cmd_campaign_run(args) -> int:
-    from .campaigns import load_spec, run_campaign
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
 
-    spec = load_spec(args.spec)
+
+def cmd_campaign_run(args) -> int:
+    import signal
+
     out = args.out.path
+    old = signal.signal(signal.SIGTERM, _raise_interrupt)  # SIGTERM as Ctrl-C from the start
     try:
+        from .campaigns import load_spec, run_campaign
+        from .campaigns.runner import ClusterLost
+
+        spec = load_spec(args.spec)
         summary = run_campaign(spec, out, scheduler=args.scheduler, workers=args.workers,
                                chunk=args.chunk, quiet=args.quiet)
     except KeyboardInterrupt:
         print(f"aimc campaign: interrupted; the finished chunks are kept in {str(out)!r}: run "
               "the same command again to resume", file=sys.stderr)
         return INTERRUPTED
+    except ClusterLost as exc:
+        _say_error("aimc campaign", f"{exc}; the finished chunks are kept in {str(out)!r}: run "
+                                    "the same command again to resume")
+        return FAILED
+    finally:
+        signal.signal(signal.SIGTERM, old)
     if not args.quiet:
-        rate = (f" in {summary.seconds:.1f} s ({summary.rate:.1f} landings/s on "
-                f"{summary.workers} workers)" if summary.flown else "")
+        workers = f"{summary.workers} worker{'s' * (summary.workers != 1)}"
+        rate = (f" in {summary.seconds:.1f} s ({summary.working_rate:.1f} landings/s on "
+                f"{workers} once the cluster was up)" if summary.flown else "")
         print(f"{spec.name}: flew {summary.flown} landings{rate}; {summary.already} were "
               f"already finished; {len(spec.cells)} cells x {spec.landings} landings in "
               f"{str(out)!r}. Statistics: aimc campaign report {out}")

@@ -105,11 +105,15 @@ def load_results(directory, columns=None) -> dict[str, np.ndarray]:
         return {c: np.empty(0, dtype=_dtype(c)) for c in names}
     tables = []
     for f in files:
-        present = pq.read_schema(f).names
-        missing = [c for c in (wanted or REQUIRED_COLUMNS) if c not in present]
+        try:
+            present = pq.read_schema(f).names
+            missing = [c for c in (wanted or REQUIRED_COLUMNS) if c not in present]
+            if not missing:
+                tables.append(pq.read_table(f, columns=wanted))
+        except (OSError, ValueError) as exc:  # pyarrow's errors derive from these
+            raise ValueError(f"results file {f} cannot be read: {exc}") from None
         if missing:
             raise ValueError(f"results file {f} lacks the column(s) {missing}")
-        tables.append(pq.read_table(f, columns=wanted))
     table = pa.concat_tables(tables, promote_options="default")
     return {name: table.column(name).to_numpy() for name in table.column_names}
 

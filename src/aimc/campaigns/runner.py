@@ -17,6 +17,7 @@ holds only a window of them in memory.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import logging
 import math
 import os
@@ -26,6 +27,8 @@ import threading
 import time
 import traceback
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from .. import _checks
 from .chunk import MAX_CHUNK, fly_chunk
@@ -40,6 +43,13 @@ from .store import CampaignDir
 DEFAULT_CHUNK = 500
 #: Chunks in flight per worker.
 IN_FLIGHT = 3
+#: How long a run waits for a cluster without workers to get one (s).
+WORKER_WAIT = 60.0
+_NONE = np.zeros(0, dtype=np.int64)
+
+
+class ClusterLost(RuntimeError):
+    """The Dask scheduler went away during a run (the finished chunks are kept)."""
 
 
 @dataclass
@@ -69,15 +79,31 @@ class RunSummary:
         return self.flown / busy if busy > 0 else math.nan
 
 
-def plan(spec: CampaignSpec, finished: dict[str, set[int]], chunk: int) -> list:
-    """The chunks still to fly: (cell, landings) with at most ``chunk`` landings each, the
-    landings of ``spec`` not in ``finished`` (cell label → indices), in cell then index order."""
-    out = []
+def missing(spec: CampaignSpec, finished: dict[str, np.ndarray]) -> int:
+    """How many landings of ``spec`` are not in ``finished`` (:meth:`CampaignDir.finished`)."""
+    return sum(spec.landings - int(np.count_nonzero(finished.get(c.label, _NONE) < spec.landings))
+               for c in spec.cells)
+
+
+def plan(spec: CampaignSpec, finished: dict[str, np.ndarray], chunk: int):
+    """The chunks still to fly, one by one: (cell, landings) with at most ``chunk`` landings
+    each, the landings of ``spec`` not in ``finished`` (cell label → sorted indices), in cell
+    then index order. Memory goes with the finished landings, not with the campaign's size."""
     for cell in spec.cells:
-        done = finished.get(cell.label, set())
-        missing = [i for i in range(spec.landings) if i not in done]
-        out.extend((cell, missing[k: k + chunk]) for k in range(0, len(missing), chunk))
-    return out
+        done = finished.get(cell.label, _NONE)
+        edges = np.concatenate([[-1], done[done < spec.landings], [spec.landings]])
+        part: list[int] = []
+        for a, b in itertools.pairwise(edges):
+            i = int(a) + 1
+            while i < b:
+                take = min(int(b) - i, chunk - len(part))
+                part.extend(range(i, i + take))
+                i += take
+                if len(part) == chunk:
+                    yield cell, part
+                    part = []
+        if part:
+            yield cell, part
 
 
 def _single_threaded() -> int:
@@ -150,15 +176,49 @@ def _dask_client(scheduler, workers, client):
         finally:
             c.close()
         return
-    n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+    n = workers or _cores()
+    # the workers ignore SIGINT: Ctrl-C on a terminal reaches the whole process group, and
+    # this process, not they, is to stop the run; a SIGTERM while the cluster starts is held
+    # until it has started, so that it is closed rather than left half built
+    held = []
+    restore = _hold_signals(held)
+    try:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+    finally:
+        restore()
+    if held:
+        cluster.close()
+        raise KeyboardInterrupt
     c = Client(cluster)
     try:
         yield c
     finally:
         c.close()
         cluster.close()
+
+
+def _cores() -> int:
+    """The cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on every platform
+        return os.cpu_count() or 1
+
+
+def _hold_signals(held: list):
+    """Ignore SIGINT and note a SIGTERM in ``held`` (main thread only); returns a function
+    that restores both handlers."""
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+    old_int = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    old_term = signal.signal(signal.SIGTERM, lambda signum, frame: held.append(signum))
+
+    def restore():
+        signal.signal(signal.SIGINT, old_int)
+        signal.signal(signal.SIGTERM, old_term)
+
+    return restore
 
 
 @contextlib.contextmanager
@@ -226,32 +286,63 @@ def run_campaign(spec: CampaignSpec, out, *, scheduler: str | None = None,
     quiet = _checks.boolean("quiet", quiet)
     stream = sys.stderr if stream is None else stream
     store = CampaignDir(out)
-    with store.locked():
-        store.prepare(spec)
-        todo = plan(spec, store.finished(), chunk)
+    with _sigterm_as_interrupt(), store.locked():
+        store.check(spec)
+        finished = store.finished()
         wanted = spec.landings * len(spec.cells)
-        summary = RunSummary(wanted=wanted, already=wanted - sum(len(p) for _, p in todo))
+        todo = missing(spec, finished)
+        summary = RunSummary(wanted=wanted, already=wanted - todo)
         t0 = time.perf_counter()
         if todo:
-            with _sigterm_as_interrupt(), _dask_client(scheduler, workers, client) as c:
-                _run_chunks(c, spec, store, todo, summary, quiet, stream, t0)
+            with _dask_client(scheduler, workers, client) as c:
+                _check_workers(c, summary, quiet, stream)
+                summary.startup = time.perf_counter() - t0
+                store.start(spec)
+                _run_chunks(c, spec, store, plan(spec, finished, chunk), summary, quiet, stream)
+        else:
+            store.start(spec)
         summary.seconds = time.perf_counter() - t0
         store.clear_failures(store.finished())
     return summary
 
 
-def _run_chunks(c, spec, store, todo, summary, quiet, stream, t0: float) -> None:
-    from distributed import as_completed
+def _check_workers(c, summary: RunSummary, quiet: bool, stream) -> None:
+    """The cluster has workers (waiting up to :data:`WORKER_WAIT` for one), each with this
+    version of aimc; numba's threads to one on each."""
+    import aimc
 
+    if not c.scheduler_info().get("workers"):
+        if not quiet:
+            print(f"waiting for Dask workers at {c.scheduler.address} ...", file=stream,
+                  flush=True)
+        try:
+            c.wait_for_workers(1, timeout=WORKER_WAIT)
+        except TimeoutError:
+            raise ValueError(f"the Dask scheduler at {c.scheduler.address} has no workers "
+                             f"after {WORKER_WAIT:g} s; start some (dask worker ADDRESS)"
+                             ) from None
     try:
-        c.run(_worker_check)
-    except (ImportError, ModuleNotFoundError) as exc:
-        raise ValueError(f"the Dask workers cannot import aimc ({exc}); install aimc on every "
-                         f"worker") from None
-    pids = c.run(_single_threaded)
-    summary.workers = len(pids)
-    summary.startup = time.perf_counter() - t0
-    window = max(2, IN_FLIGHT * max(1, len(pids)))
+        versions = c.run(_worker_check)
+    except Exception as exc:  # a worker that cannot unpickle aimc's function raises a plain one
+        if "No module named" in str(exc) or isinstance(exc, ImportError):
+            raise ValueError(f"the Dask workers cannot import aimc ({exc}); install aimc on "
+                             f"every worker") from None
+        raise
+    other = {w: v for w, v in versions.items() if v != aimc.__version__}
+    if other:
+        w, v = next(iter(other.items()))
+        raise ValueError(f"the Dask worker {w} has aimc {v}, this process {aimc.__version__}; "
+                         f"every worker needs the same version ({len(other)} differ)")
+    summary.workers = len(c.run(_single_threaded))
+
+
+def _run_chunks(c, spec, store, todo, summary, quiet, stream) -> None:
+    import dask
+    from distributed import KilledWorker, as_completed
+    from distributed.client import CancelledError, ClosedClientError
+    from distributed.comm.core import CommClosedError
+
+    window = max(2, IN_FLIGHT * max(1, summary.workers))
     progress = _Progress(summary.wanted, summary.already, quiet, stream)
     pending = iter(todo)
     running = {}
@@ -261,8 +352,12 @@ def _run_chunks(c, spec, store, todo, summary, quiet, stream, t0: float) -> None
         if item is None:
             return False
         cell, landings = item
-        fut = c.submit(fly_chunk, spec, cell, landings, retries=1, pure=False)
+        try:
+            fut = c.submit(fly_chunk, spec, cell, landings, retries=1, pure=False)
+        except ClosedClientError as exc:
+            raise ClusterLost(f"lost the Dask cluster ({exc})") from None
         running[fut] = item
+        queue.add(fut)
         return True
 
     queue = as_completed()
@@ -270,15 +365,19 @@ def _run_chunks(c, spec, store, todo, summary, quiet, stream, t0: float) -> None
         for _ in range(window):
             if not submit():
                 break
-            queue.add(next(reversed(running)))
         for fut in queue:
             cell, landings = running.pop(fut)
             try:
                 table = fut.result()
+            except (CancelledError, ClosedClientError, CommClosedError) as exc:  # cluster gone
+                raise ClusterLost(f"lost the Dask cluster while a chunk of {cell.label} was "
+                                  f"flying ({type(exc).__name__}: {exc})") from None
             except Exception as exc:  # a chunk that raised twice, or whose worker kept dying
                 text = "".join(traceback.format_exception_only(type(exc), exc)).strip()
+                attempts = (dask.config.get("distributed.scheduler.allowed-failures") + 1
+                            if isinstance(exc, KilledWorker) else 2)
                 seeds = landing_seeds(spec.seed, cell, landings)
-                store.write_failure(cell, landings, seeds, text, attempts=2)
+                store.write_failure(cell, landings, seeds, text, attempts=attempts)
                 summary.failed += len(landings)
                 summary.failures.append((cell.label, list(landings), text))
             else:
@@ -286,8 +385,7 @@ def _run_chunks(c, spec, store, todo, summary, quiet, stream, t0: float) -> None
                 summary.flown += len(landings)
                 progress.update(len(landings))
             fut.release()
-            if submit():
-                queue.add(next(reversed(running)))
+            submit()
     except KeyboardInterrupt:
         for fut in running:
             fut.cancel()

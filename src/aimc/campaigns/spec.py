@@ -258,8 +258,11 @@ def _integer(value, name: str, low: int, high: int, source: str) -> int:
 def _number(value, name: str, source: str, low: float, high: float, open_low=False) -> float:
     ok = isinstance(value, int | float) and not isinstance(value, bool)
     if ok:
-        value = float(value)
-        ok = math.isfinite(value) and (low < value if open_low else low <= value) and (
+        try:
+            value = float(value)
+        except OverflowError:  # an integer of hundreds of digits
+            value, ok = math.inf, False
+        ok = ok and math.isfinite(value) and (low < value if open_low else low <= value) and (
             value <= high)
     if not ok:
         bracket = "(" if open_low else "["
@@ -323,7 +326,10 @@ def _sample(table: dict, source: str) -> WindSample:
     shape = _number(table.get("wind_shape", 2.0), "[sample] wind_shape", source, 0.1, 20.0)
     maximum = _number(table.get("wind_max", 12.0), "[sample] wind_max", source, 0.0,
                       MAX_CAMPAIGN_WIND, open_low=True)
-    kept = 1.0 - math.exp(-((maximum / scale) ** shape))
+    try:
+        kept = 1.0 - math.exp(-((maximum / scale) ** shape))
+    except OverflowError:  # the maximum is far in the tail: it keeps all
+        kept = 1.0
     if kept < 0.01:
         raise ValueError(f"{source}: [sample] wind_max = {maximum:g} m/s keeps {kept:.2%} of the "
                          f"Weibull({scale:g}, {shape:g}) speeds; it must keep at least 1 %")
@@ -336,10 +342,12 @@ def _aircraft(value, source: str, folder: Path) -> tuple[str, str]:
                          f"aircraft TOML; got {value!r}")
     if value == SHIPPED:
         return value, resources.files("aimc.data").joinpath(DEFAULT_FILE).read_text()
-    path = Path(value) if Path(value).is_absolute() else folder / value
     try:
+        path = Path(value) if Path(value).is_absolute() else folder / value
+        if not path.is_file():
+            raise OSError("not a file")
         return value, path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise ValueError(f"{source}: [campaign] aircraft {value!r} cannot be read as a text "
                          f"file ({path}): {exc}") from None
 

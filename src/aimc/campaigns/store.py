@@ -20,7 +20,9 @@ import json
 import os
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from .spec import CampaignSpec, Cell
@@ -46,6 +48,11 @@ SCHEMA = pa.schema([(c, pa.string()) for c in STRING_COLUMNS]
                    + [(c, pa.bool_()) for c in BOOL_COLUMNS])
 
 SPEC_FILE = "campaign.json"
+#: The spec's keys behind each entry of :meth:`CampaignSpec.identity`, for messages.
+_IDENTITY_KEYS = {"name": "[campaign] name", "seed": "[campaign] seed",
+                  "flare": "[campaign] flare",
+                  "aircraft_sha256": "[campaign] aircraft (the file's contents)",
+                  "cells": "[grid] (its cells)", "sample": "[sample]"}
 
 
 def finished_files(folder: Path, suffix: str) -> list[Path]:
@@ -155,55 +162,60 @@ class CampaignDir:
             finally:
                 fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
-    def prepare(self, spec: CampaignSpec) -> bool:
-        """Start the campaign here, or check that ``spec`` continues the one here; True if it
-        extends it (more landings than before).
+    def check(self, spec: CampaignSpec) -> bool:
+        """Check, without writing, that ``spec`` may run here: a new campaign, or the one here
+        with as many landings or more; True if it extends it (more landings than before).
 
         Raises
         ------
         ValueError
-            If the directory holds another campaign (a different name, seed, aircraft,
-            flare, grid or wind sample, or fewer landings), naming what changed.
+            If the directory holds another campaign (a different name, seed, aircraft file,
+            flare, grid or wind sample, or fewer landings), naming the keys that changed.
         """
         if self.path.exists() and not self.path.is_dir():
             raise ValueError(f"--out {str(self.path)!r} is a file, not a directory")
-        spec_file = self.path / SPEC_FILE
-        extended = False
-        if spec_file.exists():
-            old = self.read_spec()
-            new = spec.identity()
-            changed = [k for k in new if old.get("identity", {}).get(k) != new[k]]
-            if changed:
-                raise ValueError(f"{self.path} holds another campaign: its spec differs in "
-                                 f"{', '.join(changed)}; only [campaign] landings may change "
-                                 f"(raised, to extend it). Use another --out directory")
-            if spec.landings < old["landings"]:
-                raise ValueError(f"{self.path} holds {old['landings']} landings per cell; "
-                                 f"[campaign] landings = {spec.landings} would drop some. It "
-                                 f"may only be raised (to extend the campaign)")
-            extended = spec.landings > old["landings"]
-            if not extended:
-                return False
+        if not (self.path / SPEC_FILE).exists():
+            return False
+        old = self.read_spec()
+        new = spec.identity()
+        changed = [_IDENTITY_KEYS.get(k, k) for k in new
+                   if old.get("identity", {}).get(k) != new[k]]
+        if changed:
+            raise ValueError(f"{self.path} holds another campaign: its spec differs in "
+                             f"{', '.join(changed)}; only [campaign] landings may change "
+                             f"(raised, to extend it). Use another --out directory")
+        if spec.landings < old["landings"]:
+            raise ValueError(f"{self.path} holds {old['landings']} landings per cell; "
+                             f"[campaign] landings = {spec.landings} would drop some. It "
+                             f"may only be raised (to extend the campaign)")
+        return spec.landings > old["landings"]
+
+    def start(self, spec: CampaignSpec) -> None:
+        """Write ``campaign.json`` for ``spec`` (after :meth:`check`) and the folders."""
         self.path.mkdir(parents=True, exist_ok=True)
         self.results.mkdir(exist_ok=True)
         self.failures.mkdir(exist_ok=True)
         text = json.dumps(spec.to_json(), indent=2) + "\n"
-        _atomic_write(spec_file, lambda tmp: tmp.write_text(text, encoding="utf-8"))
-        return extended
+        _atomic_write(self.path / SPEC_FILE, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
     def read_spec(self) -> dict:
         """``campaign.json``, checked (:func:`load_campaign`)."""
         return load_campaign(self.path)
 
-    def finished(self) -> dict[str, set[int]]:
-        """The landings of each cell (by label) in a finished results file."""
-        done: dict[str, set[int]] = {}
+    def finished(self) -> dict[str, np.ndarray]:
+        """The landings of each cell (by label) in a finished results file, sorted and unique
+        (int64; 8 bytes a finished landing)."""
+        parts: dict[str, list] = {}
         for f in finished_files(self.results, ".parquet"):
-            t = pq.read_table(f, columns=["cell", "landing"])
-            for label, landing in zip(t["cell"].to_pylist(), t["landing"].to_pylist(),
-                                      strict=True):
-                done.setdefault(label, set()).add(landing)
-        return done
+            try:
+                t = pq.read_table(f, columns=["cell", "landing"])
+            except (OSError, ValueError) as exc:  # pyarrow's errors derive from these
+                raise ValueError(f"{f} is not a readable results file: {exc}") from None
+            landing = t["landing"].to_numpy()
+            for label in pc.unique(t["cell"]).to_pylist():
+                mask = pc.equal(t["cell"], label).to_numpy(zero_copy_only=False)
+                parts.setdefault(label, []).append(landing[mask])
+        return {k: np.unique(np.concatenate(v)) for k, v in parts.items()}
 
     def write_chunk(self, cell: Cell, table: pa.Table) -> Path:
         """Write a finished chunk (rows of :data:`SCHEMA`) atomically; its path."""
@@ -220,12 +232,13 @@ class CampaignDir:
         _atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
         return path
 
-    def clear_failures(self, done: dict[str, set[int]]) -> int:
-        """Remove the failure records whose landings have all been flown since; how many."""
+    def clear_failures(self, done: dict[str, np.ndarray]) -> int:
+        """Remove the failure records whose landings have all been flown since
+        (``done``: :meth:`finished`); how many."""
         removed = 0
         for f in finished_files(self.failures, ".json"):
             record = json.loads(f.read_text(encoding="utf-8"))
-            if set(record["landings"]) <= done.get(record["cell"], set()):
+            if np.all(np.isin(record["landings"], done.get(record["cell"], []))):
                 f.unlink()
                 removed += 1
         return removed
