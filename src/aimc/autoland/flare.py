@@ -131,7 +131,10 @@ class Flare:
 
     def __post_init__(self):
         _checks.in_range("min_height", self.min_height, 0.0, 100.0, low_open=True)
-        _checks.in_range("max_height", self.max_height, self.min_height, 100.0)
+        _checks.in_range("max_height", self.max_height, 0.0, 100.0, low_open=True)
+        if self.max_height < self.min_height:
+            raise ValueError(f"max_height must be at least min_height = {self.min_height:g}; "
+                             f"got max_height = {self.max_height:g}")
         _checks.in_range("time_constant", self.time_constant, 0.0, 60.0, low_open=True)
         _checks.in_range("sink_target", self.sink_target, 0.0, 10.0, low_open=True)
         _checks.in_range("throttle_time", self.throttle_time, 0.0, 600.0)
