@@ -572,3 +572,9 @@ def test_a_lost_cluster_stops_the_run_without_recording_false_failures(tmp_path)
     assert isinstance(result.get("error"), ClusterLost), result
     assert not list(out.glob("failures/*.json"))
     assert 1 <= len(rows(out)) < 24
+
+
+@pytest.mark.parametrize("name", ["campaign.toml", "windward.toml"])
+def test_the_example_specs_load(name):
+    spec = load_spec(Path(__file__).resolve().parents[1] / "examples" / name)
+    assert spec.cells and spec.landings >= 300

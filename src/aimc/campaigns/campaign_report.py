@@ -379,7 +379,7 @@ def _scatter_figure(points: dict, path: Path, name: str) -> Path:
         _note_empty(ax)
     ax.set_xlabel("touchdown x from the aim point, along the runway (m)")
     ax.set_ylabel("touchdown y, across the runway (m)")
-    ax.set_title(f"Touchdowns — campaign {name}", fontsize=10)
+    ax.set_title(f"Touchdowns\n{name}", fontsize=10)
     ax.legend(fontsize=6, markerscale=3, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _save(fig, ax, path)
 
@@ -406,7 +406,7 @@ def _cdf_figure(points: dict, path: Path, name: str) -> Path:
     ax.set_ylim(0.0, 1.0)
     ax.set_xlabel("sink rate at touchdown (m/s)")
     ax.set_ylabel("fraction of touchdowns at or below")
-    ax.set_title(f"Touchdown sink rate, empirical CDF — campaign {name}", fontsize=10)
+    ax.set_title(f"Touchdown sink rate, empirical CDF\n{name}", fontsize=10)
     if drawn:
         ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _save(fig, ax, path)
