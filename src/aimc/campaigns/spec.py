@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import hashlib
 import itertools
-import json
 import math
 import tomllib
 from dataclasses import dataclass
@@ -48,7 +47,7 @@ from pathlib import Path
 from ..autoland.autopilot import INNER
 from ..autoland.landing import initial_state
 from ..autoland.track import StandardTrack
-from ..uav.faults import parse_faults
+from ..uav.faults import number_text, parse_faults
 from ..uav.params import DEFAULT_FILE, AircraftParams, parse_params
 from ..uav.wind import W20
 
@@ -79,7 +78,7 @@ class Cell:
         """``"6,10,0"``, or ``"sampled"``."""
         if self.wind is None:
             return "sampled"
-        return ",".join(f"{w:g}" if float(f"{w:g}") == w else repr(w) for w in self.wind)
+        return ",".join(number_text(w) for w in self.wind)
 
     @property
     def label(self) -> str:
@@ -360,8 +359,3 @@ def _trimmable(params: AircraftParams, winds, key: str, source: str) -> None:
         except (ValueError, RuntimeError) as exc:
             raise ValueError(f"{source}: {key} {list(w)}: the aircraft cannot start the "
                              f"approach trimmed in it: {exc}") from None
-
-
-def canonical(spec: CampaignSpec) -> str:
-    """The spec's identity as one JSON line (sorted keys)."""
-    return json.dumps(spec.identity(), sort_keys=True)

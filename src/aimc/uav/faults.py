@@ -116,16 +116,17 @@ class Fault:
     @property
     def spec(self) -> str:
         """The fault in the command-line grammar, e.g. ``elevator=0.5@h=30``."""
-        when = (f"t={_text(self.at_time)}" if self.at_time is not None
-                else f"h={_text(self.at_height)}")
-        return f"{self.kind}={_text(self.value)}@{when}"
+        when = (f"t={number_text(self.at_time)}" if self.at_time is not None
+                else f"h={number_text(self.at_height)}")
+        return f"{self.kind}={number_text(self.value)}@{when}"
 
     def apply(self, P: np.ndarray) -> None:
         """Change the parameter rows P (m, N_PARAMS) in place (sensor faults change none)."""
 
 
-def _text(x: float) -> str:
-    """``x`` short (``:g``) where that reads back exactly, else in full (``repr``)."""
+def number_text(x: float) -> str:
+    """``x`` short (``:g``) where that reads back exactly, else in full (``repr``): how a
+    fault's spec, and a campaign cell's wind, spell their numbers."""
     short = f"{x:g}"
     return short if float(short) == x else repr(x)
 
