@@ -117,7 +117,7 @@ def test_design_trims_the_landing_condition_of_its_track(slow_design, design):
 
 
 def test_autopilot_feed_forward_is_trimmed_on_its_track(slow_design):
-    ap = Autopilot(slow_design, PARAMS, "aimc", SLOW)
+    ap = Autopilot(slow_design, "aimc", SLOW)
     level = trim(PARAMS, 40.0, 0.0, 80.0)
     steep = trim(PARAMS, 40.0, -math.asin(1.6 / 40.0), 50.0)
     shallow = trim(PARAMS, 40.0, -math.atan(0.4 / 40.0), 8.0)  # two thirds up its 12 m
@@ -129,16 +129,16 @@ def test_autopilot_feed_forward_is_trimmed_on_its_track(slow_design):
     # slower flight needs more angle of attack: level pitch well above 45 m/s's
     assert ap.theta_ff["level"] > trim(PARAMS, 45.0, 0.0, 100.0).theta + math.radians(1.0)
     with pytest.raises(ValueError, match="design is for a landing at 45 m/s"):
-        Autopilot(design_autopilot(PARAMS), PARAMS, "aimc", SLOW)
+        Autopilot(design_autopilot(PARAMS), "aimc", SLOW)
 
 
 def test_autopilot_has_its_batch_from_construction(slow_design):
-    ap = Autopilot(slow_design, PARAMS, "imc", SLOW, batch=3)
+    ap = Autopilot(slow_design, "imc", SLOW, batch=3)
     assert ap.commands.shape == (3, N_CMD)
     ap.reset()
     assert ap.commands.shape == (3, N_CMD) and not ap.on_ground.any()
     with pytest.raises(ValueError, match="batch"):
-        Autopilot(slow_design, PARAMS, "imc", SLOW, batch=0)
+        Autopilot(slow_design, "imc", SLOW, batch=0)
 
 
 def test_landing_on_a_40_m_s_track():

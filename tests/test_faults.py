@@ -897,7 +897,7 @@ def test_cascade_anti_windup_settles_the_pitch_integral_at_zero(inner):
     wow = np.zeros(1, dtype=bool)
     q_cmd = {}
     for anti_windup in (False, True):
-        ap = Autopilot(design, PARAMS, inner, batch=1, anti_windup=anti_windup)
+        ap = Autopilot(design, inner, batch=1, anti_windup=anti_windup)
         for _ in range(round(20.0 / design.dt)):
             ap.step(m, wow)
         q_cmd[anti_windup] = float(ap.q_cmd[0])

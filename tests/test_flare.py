@@ -115,7 +115,7 @@ def test_flare_on_the_linear_model_matches_the_nonlinear_flight(design):
 def test_pitch_band_from_the_gear(design):
     """Nose-wheel-first to tail-strike less 2°, by hand for the shipped gear: mains at
     (−0.25, 0.55), nose at (1.2, 0.55), the default tail at (−2.4, 0.11)."""
-    ap = Autopilot(design, load_params(), "aimc", flare=True)
+    ap = Autopilot(design, "aimc", flare=True)
     low, high = ap.flare_pitch
     assert low == pytest.approx(0.0, abs=1e-12)
     assert high == pytest.approx(math.atan2(0.55 - 0.11, 2.4 - 0.25) - math.radians(2.0))

@@ -40,7 +40,7 @@ The feed-forward terms come from still-air trims at the track's ground speed (as
 δe_ff, δT_ff and the steep segment's θ_ff from the design's landing condition (the track's steep
 descent, :func:`~aimc.autoland.loop_design.landing_condition`), the level segment's θ_ff from
 level flight at the arrival height, the shallow segment's from its slope two thirds of the way
-up it (:func:`pitch_feed_forward`); the integrators absorb what the wind changes. Every loop
+up it (the design's ``theta_ff``); the integrators absorb what the wind changes. Every loop
 runs at the design's control period on (N,) arrays.
 """
 
@@ -65,8 +65,6 @@ from ..uav.dynamics import (
     N_CMD,
 )
 from ..uav.gear import pitch_limits
-from ..uav.params import AircraftParams
-from ..uav.trim import stall_speed, trim
 from .flare import decayed_sink, flare_height
 from .loop_design import ROLL_WN, AutopilotDesign, landing_condition
 from .track import StandardTrack, track_height
@@ -107,7 +105,6 @@ GROUND_ROLL_TI_FACTOR = 4.0  # the ground roll loop's integral time, × 1/ωn of
 #: Where on the shallow segment its pitch feed-forward is trimmed, as a fraction of the
 #: segment's height (10 m on Table 2's track). The air's density changes by 0.15 % over the
 #: segment, which moves the trim pitch by well under 0.01°: any height on it would do.
-SHALLOW_TRIM_FRACTION = 2.0 / 3.0
 
 
 @njit(cache=True)
@@ -309,30 +306,14 @@ def _pi(g):
     return PIDGains(g.kp, g.ti)
 
 
-def pitch_feed_forward(params: AircraftParams, track: StandardTrack,
-                       design: AutopilotDesign) -> dict[str, float]:
-    """θ_ff (rad) for each segment of ``track``: still-air trims at its ground speed (as
-    airspeed) — level flight at the arrival height, the steep descent of the design's landing
-    condition, and the shallow slope (tan γ = −shallow_slope) at
-    :data:`SHALLOW_TRIM_FRACTION` of the shallow segment's height."""
-    v = track.ground_speed
-    return {
-        "level": trim(params, v, 0.0, track.arrival_height).theta,
-        "steep": design.landing.theta,
-        "shallow": trim(params, v, -math.atan(track.shallow_slope),
-                        SHALLOW_TRIM_FRACTION * track.shallow_height).theta,
-    }
-
-
 class Autopilot:
     """Guidance and control for N aircraft flying the standard track.
 
     Parameters
     ----------
     design : AutopilotDesign
-        Gains and models (:func:`~aimc.autoland.loop_design.design_autopilot`).
-    params : AircraftParams
-        The aircraft (gear geometry and surface limits are read from it).
+        Gains and models (:func:`~aimc.autoland.loop_design.design_autopilot`); the gear
+        geometry, surface travel and stall speed come from its ``airframe``.
     inner : {"imc", "aimc", "pid"}
         The pitch-rate controller.
     track : StandardTrack, optional
@@ -358,7 +339,7 @@ class Autopilot:
         The feed-forward elevator (rad) and throttle (0–1) of the design's landing condition.
     theta_ff : dict
         The pitch feed-forward (rad) per segment, ``"level"``, ``"steep"``, ``"shallow"``
-        (:func:`pitch_feed_forward`).
+        (the design's ``theta_ff``).
     shift : float
         How far (m) the glide path is moved back for the flare (0 without it).
     flaring : numpy.ndarray of bool
@@ -366,7 +347,7 @@ class Autopilot:
         height (m) at its start (nan before).
     """
 
-    def __init__(self, design: AutopilotDesign, params: AircraftParams, inner: str = "aimc",
+    def __init__(self, design: AutopilotDesign, inner: str = "aimc",
                  track: StandardTrack | None = None, aimc_options: dict | None = None, *,
                  batch: int = 1, flare: bool = False, anti_windup: bool = False):
         self.design = design
@@ -379,7 +360,7 @@ class Autopilot:
         self._derotation = (GROUND_PITCH_RAMP if self.flare is None
                             else self.flare.derotation_time)
         if self.flare is not None:
-            self._v_min = self.flare.min_airspeed * stall_speed(params)[0]
+            self._v_min = self.flare.min_airspeed * design.airframe.stall_speed
         land = design.landing
         want = landing_condition(self.track)
         if (land.airspeed, land.gamma) != (want["airspeed"], want["gamma"]):
@@ -390,12 +371,13 @@ class Autopilot:
                 f"design_autopilot(params, track=track)")
         dt = self.dt = design.dt
         N = self.batch
-        lim = math.radians(params["surfaces"]["elevator_limit_deg"])
+        af = design.airframe
+        lo, hi = af.elevator_limits
         self.elevator_ff, self.throttle_ff = land.elevator, land.throttle
-        self.theta_ff = pitch_feed_forward(params, self.track, design)
+        self.theta_ff = dict(design.theta_ff)
         # u = δe_ff − δe within the surface
-        u_limits = (self.elevator_ff - lim, self.elevator_ff + lim)
-        eps = 1e-9 * lim
+        u_limits = (self.elevator_ff - hi, self.elevator_ff - lo)
+        eps = 1e-9 * (hi - lo)
         self._u_lo, self._u_hi = u_limits[0] + eps, u_limits[1] - eps
         if self.inner_kind == "imc":
             self.inner = IMC(design.arx_nominal, design.lam_q, dt, batch=N, limits=u_limits)
@@ -417,13 +399,13 @@ class Autopilot:
         self.k_sink = design.height.kp * design.height.td
         # the flare's sink-rate loop on ḣ (r = −s_cmd, y = −vd); tt = dt: until the flare it
         # tracks the pitch command in one period, so that it starts without a bump
-        nose_first, tail_strike = pitch_limits(params)
+        nose_first, tail_strike = pitch_limits(af)
         self.flare_pitch = (max(THETA_LIMITS[0], nose_first),
                             min(THETA_LIMITS[1], tail_strike - TAIL_MARGIN))
         self.sink = PID(design.sink, dt, batch=N, tt=dt, limits=self.flare_pitch)
         self.speed = PID(design.speed, dt, batch=N,
                          limits=(-self.throttle_ff, 1.0 - self.throttle_ff))
-        ail = self.aileron_limit = math.radians(params["surfaces"]["aileron_limit_deg"])
+        ail = self.aileron_limit = af.aileron_limit
         self.roll = PID(design.roll, dt, batch=N, limits=(-ail, ail))
         g = design.roll
         self.roll_ground = PID(PIDGains(g.kp, GROUND_ROLL_TI_FACTOR / ROLL_WN, g.td, g.tau_f),
@@ -431,11 +413,9 @@ class Autopilot:
         self._v_land = land.airspeed
         self.course = PID(design.course, dt, batch=N, limits=(-BANK_MAX, BANK_MAX))
         self.cross = PID(design.track, dt, batch=N, limits=(-COURSE_MAX, COURSE_MAX))
-        self.rudder_limit = math.radians(params["surfaces"]["rudder_limit_deg"])
-        self.steer_limit = math.radians(params["gear"]["nose_steer_limit_deg"])
-        gear = params["gear"]
-        self.main_x = 0.5 * (gear["left_main"][0] + gear["right_main"][0])
-        self.main_z = 0.5 * (gear["left_main"][2] + gear["right_main"][2])
+        self.rudder_limit = af.rudder_limit
+        self.steer_limit = af.steer_limit
+        self.main_x, _, self.main_z = (float(x) for x in af.main_gear)
         self.reset()
 
     def reset(self) -> None:

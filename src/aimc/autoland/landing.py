@@ -50,6 +50,7 @@ import numpy as np
 
 from .. import _checks
 from ..uav.aircraft import Aircraft
+from ..uav.airframe import Airframe
 from ..uav.dynamics import (
     C_ELEVATOR,
     C_THROTTLE,
@@ -66,17 +67,18 @@ from ..uav.dynamics import (
     quaternion_to_euler,
     rotation_matrices,
 )
+from ..uav.gear import contact_points as gear_points
 from ..uav.gear import tip_over_angle
 from ..uav.params import AircraftParams, load_params
-from ..uav.pitch_gain import pitch_rate_gain
 from ..uav.sensors import S_GROUND_SPEED, S_PHI, S_PSI, S_THETA, S_VD
-from ..uav.trim import trim
 from ..uav.wind import Wind
 from .autopilot import INNER, Autopilot
-from .loop_design import AutopilotDesign, design_autopilot
+from .loop_design import AutopilotDesign, OwnModel, design_autopilot, flight_model
 from .runway import Runway
 from .track import StandardTrack
 
+#: The flight-dynamics engines :func:`fly` flies on.
+ENGINES = ("aimc", "jsbsim")
 START_BEFORE_ARRIVAL = 300.0  # m
 STOP_SPEED = 0.5  # m/s
 BOUNCE_HEIGHT = 0.05  # m
@@ -120,16 +122,18 @@ class LandingResult:
         return to_pandas(self, series=series, member=member)
 
 
-def initial_state(params: AircraftParams, wind, track: StandardTrack,
+def initial_state(params, wind, track: StandardTrack,
                   shift: float = 0.0) -> np.ndarray:
     """Level flight at the arrival height, crabbed to fly north at the track's ground speed,
     :data:`START_BEFORE_ARRIVAL` before the arrival point of the track moved back by ``shift``
-    (m; the flare's, :attr:`Autopilot.shift`)."""
+    (m; the flare's, :attr:`Autopilot.shift`). ``params``: an AircraftParams or a flight model
+    (:func:`~aimc.autoland.loop_design.flight_model`), trimmed by its own engine."""
+    model = flight_model(params)
     wind = np.asarray(wind, dtype=float)
     air = np.array([track.ground_speed - wind[0], -wind[1]])
     va = float(np.hypot(*air))
     heading = math.atan2(air[1], air[0])
-    point = trim(params, va, 0.0, track.arrival_height)
+    point = model.trim(va, 0.0, track.arrival_height)
     X = point.state.copy()
     quat = slice(X_Q0, X_Q3 + 1)
     c, s = math.cos(heading / 2), math.sin(heading / 2)
@@ -139,11 +143,11 @@ def initial_state(params: AircraftParams, wind, track: StandardTrack,
     X[X_U: X_W + 1] += R.T @ wind  # ground-relative body velocity
     X[X_PN] = track.arrival - shift - START_BEFORE_ARRIVAL
     X[X_PE] = 0.0
-    X[X_PD] = -(track.arrival_height + params["gear"]["left_main"][2] * math.cos(point.theta))
+    X[X_PD] = -(track.arrival_height + model.airframe.points[1][2] * math.cos(point.theta))
     return X
 
 
-def _initial_states(params: AircraftParams, wind: np.ndarray, track: StandardTrack,
+def _initial_states(params, wind: np.ndarray, track: StandardTrack,
                     shift: float) -> np.ndarray:
     """:func:`initial_state` for one wind (3,), or (N, 17) for one wind per member (N, 3), each
     distinct wind trimmed once."""
@@ -159,15 +163,17 @@ def _as_tuple(wind: np.ndarray) -> tuple:
 
 
 def touchdown_metrics(X: np.ndarray, wind_ned: np.ndarray, gust: np.ndarray, t: float,
-                      params: AircraftParams, contact_points: np.ndarray | None = None) -> dict:
+                      params: AircraftParams | Airframe,
+                      contact_points: np.ndarray | None = None) -> dict:
     """The touchdown numbers of the module docstring from one aircraft's state (17,); the main
     wheels from ``contact_points`` (4, 3) (:attr:`aimc.uav.Aircraft.contact_points`, which a
-    centre-of-gravity fault moves) or else from ``params``."""
+    centre-of-gravity fault moves) or else from ``params`` (a parameter file or an
+    :class:`~aimc.uav.airframe.Airframe`)."""
     quat = X[X_Q0: X_Q3 + 1]
     R = rotation_matrices(quat)
     if contact_points is None:
-        gear = params["gear"]
-        main = 0.5 * (np.asarray(gear["left_main"]) + np.asarray(gear["right_main"]))
+        points = gear_points(params)
+        main = 0.5 * (points["left_main"] + points["right_main"])
     else:
         main = 0.5 * (contact_points[1] + contact_points[2])
     pos = X[X_PN: X_PD + 1] + R @ main
@@ -217,9 +223,9 @@ class _Touchdowns:
     largest offset from the centreline and the wing tips' contact after touchdown, and the
     pitch-rate tracking error in the air."""
 
-    def __init__(self, N: int, params: AircraftParams, ap: Autopilot, w_loop: float,
+    def __init__(self, N: int, airframe: Airframe, ap: Autopilot, w_loop: float,
                  runway: Runway):
-        self.params, self.ap, self.w_loop, self.runway = params, ap, w_loop, runway
+        self.params, self.ap, self.w_loop, self.runway = airframe, ap, w_loop, runway
         self.adaptive = ap.inner_kind == "aimc"
         self.touched = np.zeros(N, dtype=bool)
         self.metrics: list[dict | None] = [None] * N
@@ -228,11 +234,11 @@ class _Touchdowns:
         self.stopped_on_runway = np.zeros(N, dtype=bool)
         self.q_sq = np.zeros(N)
         self.n_air = np.zeros(N)
-        half = 0.5 * params["geometry"]["span"]
+        half = 0.5 * airframe.span
         self.tips = np.array([[0.0, -half, 0.0], [0.0, half, 0.0]])
         self.max_offset = np.zeros(N)
         self.wing_strike = np.zeros(N, dtype=bool)
-        self.tip_angle = tip_over_angle(params)
+        self.tip_angle = tip_over_angle(airframe)
         self.tipped = np.zeros(N, dtype=bool)
 
     def pitch_rate_error(self, q: np.ndarray, q_cmd: np.ndarray) -> None:
@@ -271,9 +277,7 @@ class _Touchdowns:
         if self.adaptive:
             model = self.ap.inner.current_model(i)
             m["model_gain"] = float(abs(model.frequency_response([self.w_loop])[0]))
-            m["true_gain"] = float(pitch_rate_gain(ac.P[i], ac.airspeed[i: i + 1],
-                                                   ac.alpha[i: i + 1], ac.height[i: i + 1],
-                                                   self.w_loop)[0])
+            m["true_gain"] = float(ac.pitch_gain(self.w_loop)[i])
             m["lambda"] = float(self.ap.inner.log["lam"][i])
         return m
 
@@ -360,8 +364,7 @@ class _Recorder:
         inner = ap.inner
         rec["model_gain"].append(inner.model_gain(self.w_loop) if hasattr(inner, "model_gain")
                                  else np.full(ap.batch, np.nan))
-        rec["true_gain"].append(pitch_rate_gain(ac.P, ac.airspeed, ac.alpha, ac.height,
-                                                self.w_loop))
+        rec["true_gain"].append(ac.pitch_gain(self.w_loop))
 
     def arrays(self) -> dict:
         return {k: np.array(v) for k, v in self.series.items()}
@@ -373,7 +376,7 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         t_max: float = 160.0, record: bool = True, dt: float = 0.01,
         aimc_options: dict | None = None, sensor_noise: bool = True,
         flare: bool = True, runway: Runway | None = None, faults=None,
-        anti_windup: bool = False) -> LandingResult:
+        anti_windup: bool = False, engine: str = "aimc", aircraft=None) -> LandingResult:
     """Fly the standard track to a stop.
 
     Parameters
@@ -415,11 +418,35 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         :func:`~aimc.uav.faults.parse_faults` of the command-line form.
     anti_windup : bool, default False
         The autopilot's cascade anti-windup (:class:`~aimc.autoland.Autopilot`).
+    engine : {"aimc", "jsbsim"}, default "aimc"
+        The flight-dynamics engine: our 6-DOF model (:class:`~aimc.uav.Aircraft`) or JSBSim
+        (:class:`~aimc.jsbsim.fleet.JSBSimFleet`), which starts each member trimmed by JSBSim
+        and flies JSBSim's own turbulence; the autopilot and the metrics are the same.
+    aircraft : str, path or JSBSimModel, optional
+        With ``engine="jsbsim"``: a model shipped with JSBSim (``"c172x"``) or a directory
+        written by ``aimc aircraft --export-jsbsim``; default the export of ``params``. A
+        JSBSim model without ``params`` is designed on JSBSim's own trim and linearisation
+        (:class:`~aimc.jsbsim.JSBSimModel`) and flies, by default, Table 2's heights and sink
+        rates at 1.3 × its stall speed; with ``params``, the design and the track are those of
+        the parameter file.
     """
     controller = _checks.choice("controller", controller, INNER)
-    params = params or load_params()
-    track = track or StandardTrack()
-    design = design or design_autopilot(params, track=track)
+    engine = _checks.choice("engine", engine, ENGINES)
+    if params is not None and not isinstance(params, AircraftParams):
+        raise TypeError(f"params must be an AircraftParams; got {type(params).__name__}")
+    if engine == "aimc":
+        if aircraft is not None:
+            raise ValueError("aircraft names a JSBSim model and needs engine='jsbsim'; our "
+                             "engine flies params (an AircraftParams)")
+        params = params or load_params()
+        model = OwnModel(params)
+    else:
+        from ..jsbsim import open_model  # the JSBSim engine, imported when it is asked for
+
+        model = open_model(aircraft, params)
+        params = model.params
+    track = track or (StandardTrack() if params is not None else model.default_track())
+    design = design or design_autopilot(params if params is not None else model, track=track)
     t_max = _checks.positive("t_max", t_max)
     dt = _checks.positive("dt", dt)
     N = 1 if batch is None else _checks.integer("batch", batch, minimum=1)
@@ -433,12 +460,17 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         raise TypeError(f"runway must be a Runway; got {type(runway).__name__}")
     sub = max(1, round(design.dt / dt))
     h = design.dt / sub
-    ac = Aircraft(params, batch=N, dt=h, wind=Wind(wind, turbulence, seed=seed, batch=N),
-                  seed=seed, sensors=sensor_noise, faults=faults)
-    ap = Autopilot(design, params, controller, track, aimc_options, batch=N, flare=flare,
+    air = Wind(wind, turbulence, seed=seed, batch=N)
+    if engine == "aimc":
+        ac = Aircraft(params, batch=N, dt=h, wind=air, seed=seed, sensors=sensor_noise,
+                      faults=faults)
+    else:
+        ac = model.fleet(batch=N, dt=h, wind=air, seed=seed, sensors=sensor_noise,
+                         faults=faults)
+    ap = Autopilot(design, controller, track, aimc_options, batch=N, flare=flare,
                    anti_windup=anti_windup)
-    ac.reset(_initial_states(params, wind, track, ap.shift))
-    watch = _Touchdowns(N, params, ap, w_loop=1.0 / design.lam_q, runway=runway)
+    ac.reset(_initial_states(model, wind, track, ap.shift))
+    watch = _Touchdowns(N, model.airframe, ap, w_loop=1.0 / design.lam_q, runway=runway)
     rec = _Recorder(1.0 / design.lam_q) if record else None
     for _ in range(round(t_max / design.dt)):
         m = ac.measure()

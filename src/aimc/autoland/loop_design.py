@@ -47,6 +47,15 @@ delay-free formulas above. In the internal model the elevator's lag
 pitch-rate loop works), rounded to whole samples, which keeps it a four-parameter ARX model,
 ``Gm(s) = −q/δe · e^{−τe s}``.
 Derivative terms are filtered with τf = max(td/10, dt).
+
+The aircraft is a parameter file (our flight model: :func:`~aimc.uav.trim` and
+:func:`~aimc.uav.linearize`) or any *flight model* with the same few members — ``trim(airspeed,
+gamma, altitude)`` giving a :class:`~aimc.uav.TrimPoint`, ``linearize(point)`` giving a
+:class:`~aimc.uav.LinearModel` in our variables and SI units, ``airframe``
+(:class:`~aimc.uav.airframe.Airframe`), ``elevator_tau`` and ``engine_tau`` (s) and ``nominal``
+(the internal model's condition, the keyword arguments of ``trim``). A JSBSim aircraft is one
+(:class:`aimc.jsbsim.JSBSimModel`): its loops are then designed from JSBSim's own trim and
+linearisation.
 """
 
 from __future__ import annotations
@@ -62,6 +71,7 @@ from ..design.continuous import design_imc
 from ..design.pid_rules import PIDGains, ZieglerNicholsGains, simc_pi, ziegler_nichols
 from ..models.arx import ARX
 from ..models.process import DelayedTF
+from ..uav.airframe import Airframe
 from ..uav.atmosphere import G0
 from ..uav.params import AircraftParams, load_params
 from ..uav.trim import LinearModel, TrimPoint, linearize, trim
@@ -80,6 +90,46 @@ SPEED_TAU_C = 3.0  # s
 ROLL_WN, ROLL_ZETA = 5.0, 0.7
 COURSE_WC = 0.5  # rad/s
 TRACK_WC = 0.2  # rad/s
+#: The shallow segment's pitch feed-forward is trimmed at this fraction of its height.
+SHALLOW_TRIM_FRACTION = 2.0 / 3.0
+
+
+class OwnModel:
+    """Our flight model of a parameter file as a *flight model* for :func:`design_autopilot`
+    (the module docstring): :func:`~aimc.uav.trim`, :func:`~aimc.uav.linearize`, the
+    parameter file's airframe and lags, and Table 1's cruise as the nominal condition."""
+
+    nominal = NOMINAL
+
+    def __init__(self, params: AircraftParams):
+        self.params = params
+        self.name = params.source
+        self.airframe = Airframe.from_params(params)
+        self.elevator_tau = params["surfaces"]["elevator_tau"]
+        self.engine_tau = params["propulsion"]["throttle_tau"]
+
+    def trim(self, airspeed: float, gamma: float, altitude: float) -> TrimPoint:
+        return trim(self.params, airspeed, gamma, altitude)
+
+    def linearize(self, point: TrimPoint) -> LinearModel:
+        return linearize(point, self.params)
+
+
+def flight_model(aircraft):
+    """``aircraft`` as a flight model: an AircraftParams becomes :class:`OwnModel`, anything
+    with the members of the module docstring is taken as it is, None is the shipped file."""
+    if aircraft is None:
+        aircraft = load_params()
+    if isinstance(aircraft, AircraftParams):
+        return OwnModel(aircraft)
+    missing = [m for m in ("trim", "linearize", "airframe", "elevator_tau", "engine_tau",
+                           "nominal") if not hasattr(aircraft, m)]
+    if missing:
+        raise TypeError(f"params must be an AircraftParams or a flight model (such as "
+                        f"aimc.jsbsim.JSBSimModel) with trim, linearize, airframe, elevator_tau, "
+                        f"engine_tau and nominal; {type(aircraft).__name__} lacks "
+                        f"{', '.join(missing)}")
+    return aircraft
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,6 +162,15 @@ class AutopilotDesign:
         The flare flown on the linear model from the shallow segment
         (:func:`~aimc.autoland.flare_placement.flare_touchdown`): its duration, touchdown sink
         and the glide path's offset.
+    airframe : Airframe
+        The aircraft's surfaces, gear and stall speed (:mod:`aimc.uav.airframe`).
+    theta_ff : dict
+        The pitch feed-forward (rad) per segment of the track, ``"level"``, ``"steep"``,
+        ``"shallow"``: still-air trims at its ground speed (as airspeed) — level flight at the
+        arrival height, the landing condition, and the shallow slope at
+        :data:`SHALLOW_TRIM_FRACTION` of the shallow segment's height.
+    source : str
+        The flight model the design was made on (a parameter file, or a JSBSim model).
     yaw_damper : float
         Rudder per (washed-out) yaw rate, δr = k_r r (rad per rad/s).
     loop_models : dict
@@ -141,10 +200,14 @@ class AutopilotDesign:
     sink: PIDGains
     sink_feed_forward: float
     flare_touchdown: FlareTouchdown
+    airframe: Airframe
+    theta_ff: dict
+    source: str = ""
 
     def as_dict(self) -> dict:
         """Gains for the report."""
-        out = {"dt": self.dt, "lam_q": self.lam_q, "yaw_damper": self.yaw_damper,
+        out = {"source": self.source, "dt": self.dt, "lam_q": self.lam_q,
+               "yaw_damper": self.yaw_damper, "theta_ff": dict(self.theta_ff),
                "sink_feed_forward": self.sink_feed_forward,
                "flare_touchdown": dict(vars(self.flare_touchdown)),
                "gm_nominal": {"num": self.gm_nominal.num.tolist(),
@@ -232,15 +295,16 @@ def landing_condition(track: StandardTrack) -> dict:
             "altitude": LANDING_ALTITUDE}
 
 
-def design_autopilot(params: AircraftParams | None = None, dt: float = 0.02,
+def design_autopilot(params=None, dt: float = 0.02,
                      lam_q: float = 0.2, track: StandardTrack | None = None,
                      flare: Flare | None = None) -> AutopilotDesign:
-    """Design every loop of :mod:`aimc.autoland.autopilot` from the parameter file.
+    """Design every loop of :mod:`aimc.autoland.autopilot` from the aircraft's linear models.
 
     Parameters
     ----------
-    params : AircraftParams, optional
-        Default: the shipped parameter file.
+    params : AircraftParams or flight model, optional
+        Default: the shipped parameter file. A flight model (the module docstring), such as
+        :class:`aimc.jsbsim.JSBSimModel`, is trimmed and linearised by its own engine.
     dt : float, default 0.02
         Control period (s).
     lam_q : float, default 0.2
@@ -253,20 +317,25 @@ def design_autopilot(params: AircraftParams | None = None, dt: float = 0.02,
         The flare's settings (default ``Flare()``); the sink-rate loop is placed at its
         ``sink_crossover``.
     """
-    params = params or load_params()
+    model = flight_model(params)
     flare = Flare() if flare is None else flare
     if not isinstance(flare, Flare):
         raise TypeError(f"flare must be a Flare; got {type(flare).__name__}")
     dt = _checks.positive("dt", dt)
     lam_q = _checks.positive("lam_q", lam_q)
     track = track or StandardTrack()
-    nominal = trim(params, **NOMINAL)
-    landing = trim(params, **landing_condition(track))
-    lin_nom = linearize(nominal, params)
-    lin_land = linearize(landing, params)
+    nominal = model.trim(**model.nominal)
+    landing = model.trim(**landing_condition(track))
+    lin_nom = model.linearize(nominal)
+    lin_land = model.linearize(landing)
+    v = track.ground_speed
+    theta_ff = {"level": model.trim(v, 0.0, track.arrival_height).theta,
+                "steep": landing.theta,
+                "shallow": model.trim(v, -math.atan(track.shallow_slope),
+                                      SHALLOW_TRIM_FRACTION * track.shallow_height).theta}
     tau = 1.5 * dt
     D = _delay(tau)
-    tau_e = params["surfaces"]["elevator_tau"]
+    tau_e = model.elevator_tau
     # the internal model: Gm = −q/δe at the nominal condition (eq. 35), elevator lag as delay
     gm = DelayedTF(-lin_nom.q_over_de(), tau_e)
     arx = gm.discretize(dt, fractional="round")  # whole samples: a 4-parameter ARX(2, 2, nk)
@@ -289,12 +358,12 @@ def design_autopilot(params: AircraftParams | None = None, dt: float = 0.02,
     sink = _sink_loop(P_climb, flare.sink_crossover)
     sink_ff = 1.0 / float(abs(P_climb(1j / flare.time_constant)))
     touchdown = flare_touchdown(
-        A, B, elevator_tau=tau_e, engine_tau=params["propulsion"]["throttle_tau"], inner=Cq,
+        A, B, elevator_tau=tau_e, engine_tau=model.engine_tau, inner=Cq,
         pitch=K_theta, sink=sink, sink_feed_forward=sink_ff, flare=flare,
         sink0=track.shallow_sink, throttle0=landing.throttle, ground_speed=track.ground_speed)
     # speed with the flight path held: V̇ = X_V V + X_T δT, engine lag and delay by the half
     # rule (the engine lag is the smaller time constant)
-    t_engine = params["propulsion"]["throttle_tau"]
+    t_engine = model.engine_tau
     t_v = -1.0 / A[0, 0]
     speed = simc_pi(B[0, 1] * t_v, t_v + t_engine / 2, t_engine / 2 + tau, tau_c=SPEED_TAU_C)
     # lateral
@@ -318,5 +387,6 @@ def design_autopilot(params: AircraftParams | None = None, dt: float = 0.02,
                            loop_models={"inner": G_inner, "pitch": P_theta, "height": P_h,
                                         "climb": P_climb},
                            flare=flare, sink=sink, sink_feed_forward=sink_ff,
-                           flare_touchdown=touchdown)
+                           flare_touchdown=touchdown, airframe=model.airframe,
+                           theta_ff=theta_ff, source=model.name)
 

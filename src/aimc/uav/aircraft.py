@@ -59,6 +59,7 @@ from .dynamics import (
 )
 from .faults import FaultSchedule
 from .params import P_GEAR, P_LIM, AircraftParams, as_params
+from .pitch_gain import pitch_rate_gain
 from .sensors import N_SIGNALS, S_PHI, S_PSI, S_VD, S_VN, Sensors, true_signals
 from .wind import DT_RANGE, Wind
 
@@ -302,6 +303,12 @@ class Aircraft:
         """(N, 4, 3) the nose, left main, right main and tail contact points of each member
         in body axes from its centre of gravity (m; a centre-of-gravity fault moves them)."""
         return self.P[:, P_GEAR: P_GEAR + 12].reshape(self.batch, 4, 3).copy()
+
+    def pitch_gain(self, w: float) -> np.ndarray:
+        """Each member's pitch-rate gain at ω = ``w`` (rad/s) at its current airspeed, angle of
+        attack, height and faults (:func:`~aimc.uav.pitch_gain.pitch_rate_gain`; nan below
+        0.5 m/s of airspeed)."""
+        return pitch_rate_gain(self.P, self.airspeed, self.alpha, self.height, w)
 
 
 def _refuse(bad: np.ndarray, value: np.ndarray, what: str, allowed: str) -> None:

@@ -19,16 +19,18 @@ import math
 
 import numpy as np
 
+from .airframe import Airframe
 from .params import POINTS, AircraftParams, as_params
 
 
-def contact_points(params: AircraftParams | None = None) -> dict[str, np.ndarray]:
+def contact_points(params: AircraftParams | Airframe | None = None) -> dict[str, np.ndarray]:
     """The contact points of the gear.
 
     Parameters
     ----------
-    params : AircraftParams, optional
-        Default: the paper's UAV (:func:`~aimc.uav.load_params`).
+    params : AircraftParams or Airframe, optional
+        Default: the paper's UAV (:func:`~aimc.uav.load_params`). Every function of this
+        module takes an :class:`~aimc.uav.airframe.Airframe` as well (a JSBSim aircraft's).
 
     Returns
     -------
@@ -37,11 +39,13 @@ def contact_points(params: AircraftParams | None = None) -> dict[str, np.ndarray
         in body axes from the centre of gravity (x forward, y right, z down); the tail's
         default when the parameter file has none (:data:`~aimc.uav.params.OPTIONAL`).
     """
+    if isinstance(params, Airframe):
+        return params.contact_points
     gear = as_params(params)["gear"]
     return {name: np.array(gear[name], dtype=float) for name in POINTS}
 
 
-def pitch_limits(params: AircraftParams | None = None) -> tuple[float, float]:
+def pitch_limits(params: AircraftParams | Airframe | None = None) -> tuple[float, float]:
     """The pitch attitudes (rad) at which the aircraft, wings level on a flat runway, stands on
     its main wheels together with its nose wheel, and with its tail.
 
@@ -58,7 +62,7 @@ def pitch_limits(params: AircraftParams | None = None) -> tuple[float, float]:
 
     Parameters
     ----------
-    params : AircraftParams, optional
+    params : AircraftParams or Airframe, optional
         Default: the paper's UAV (:func:`~aimc.uav.load_params`).
 
     Returns
@@ -86,7 +90,7 @@ def pitch_limits(params: AircraftParams | None = None) -> tuple[float, float]:
     return float(nose_wheel_first), float(tail_strike)
 
 
-def tip_over_angle(params: AircraftParams | None = None) -> float:
+def tip_over_angle(params: AircraftParams | Airframe | None = None) -> float:
     """The bank (rad) at which the aircraft, standing on its wheels, tips over sideways: the
     centre of gravity passes over the line through the nose wheel and a main wheel.
 
