@@ -1,0 +1,357 @@
+"""Check an exported aircraft (:func:`~aimc.jsbsim.export_jsbsim`) in JSBSim against our engine.
+
+* :func:`load_exported` loads the exported aircraft into a ``jsbsim.FGFDMExec`` with the time
+  step and integrators of the comparison;
+* :func:`trim_jsbsim` trims it with JSBSim's own trim (``do_trim(1)``, full) at an airspeed,
+  flight-path angle and height, and returns the result as a :class:`~aimc.uav.TrimPoint`;
+* :func:`linearize_jsbsim` linearises it there with ``jsbsim.FGLinearization`` and returns a
+  :class:`~aimc.uav.LinearModel` in our variables and units, so that
+  :func:`aimc.uav.modes` finds its modes exactly as it finds ours;
+* :func:`doublets` flies an elevator doublet (q, α) and an aileron doublet (p, φ) from trim in
+  both engines and gives each signal's rms difference as a fraction of its rms;
+* :func:`compare` puts the three side by side with our :func:`~aimc.uav.trim`,
+  :func:`~aimc.uav.linearize` and :class:`~aimc.uav.Aircraft`.
+
+Heights. Our model reads its height as geopotential (the ISA's); JSBSim's initial height
+``ic/h-sl-ft`` is geometric, and its atmosphere converts it with the earth radius of the 1976
+standard (:data:`aimc.uav.atmosphere.R_EARTH`). A height h of ours is given to JSBSim as the
+geometric height r0 h/(r0 − h) whose geopotential height is h (4,002.5 m for 4,000 m), so that
+both fly in the same air.
+
+Time steps. JSBSim's executive integrates first, with the accelerations computed at the end of
+the previous frame, and then runs its flight-control system and forces: a command set before
+``run()`` reaches the state one frame later than a command of our ``Aircraft.step`` does. The
+doublets therefore give JSBSim each command one frame ahead (``lead=True``, the default), so
+that the states both engines report at a time have seen the same commands; ``lead=False``
+flies JSBSim as a user would drive it, a frame behind. JSBSim's integrators are set by
+:data:`INTEGRATORS` (Adams–Bashforth of 4th order for the rates and positions, instead of its
+defaults, Euler for the rotational ones); ours is RK4 with the commands held over the step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import jsbsim
+import numpy as np
+
+from .. import _checks
+from ..uav import Aircraft, LinearModel, TrimPoint, linearize, modes, trim
+from ..uav.atmosphere import R_EARTH, check_height
+from ..uav.dynamics import C_AILERON, C_ELEVATOR, C_THROTTLE, N_CMD, X_P, X_Q
+from ..uav.params import AircraftParams, as_params
+from ..uav.trim import full_state
+from .export import M_PER_FT, THROTTLE_PROPERTY
+
+#: JSBSim's integrators (``simulation/integrator/...``): 5 is Adams–Bashforth of 4th order
+#: (JSBSim's codes: 0 none, 1 rectangular Euler, 2 trapezoidal, 3–5 Adams–Bashforth 2–4).
+INTEGRATORS = {"simulation/integrator/rate/rotational": 5,
+               "simulation/integrator/rate/translational": 5,
+               "simulation/integrator/position/rotational": 5,
+               "simulation/integrator/position/translational": 5}
+#: JSBSim's linearisation states, in its order, and where each sits in our
+#: ``z = [V, α, β, p, q, r, φ, θ, ψ, h]`` (:data:`aimc.uav.trim.Z_NAMES`).
+_Z_FROM_JSBSIM = {"Vt": 0, "Alpha": 1, "Beta": 2, "P": 3, "Q": 4, "R": 5, "Phi": 6, "Theta": 7,
+                  "Psi": 8, "Alt": 9}
+#: JSBSim's inputs and where each sits in ours, ``[δe, δa, δr, δT]``.
+_U_FROM_JSBSIM = {"DeCmd": 0, "DaCmd": 1, "DrCmd": 2, "ThtlCmd": 3}
+#: The targets of the comparison: relative difference of trim values and of (ωn, ζ) and the
+#: roll time constant, absolute difference of the spiral eigenvalue (1/s), rms difference of
+#: a doublet's signal as a fraction of its rms.
+TOLERANCES = {"trim": 0.02, "modes": 0.03, "spiral": 0.01, "doublet": 0.05}
+
+
+def geometric_height(h: float) -> float:
+    """The geometric height (m) whose geopotential height is ``h`` (m): r0 h/(r0 − h)."""
+    return R_EARTH * h / (R_EARTH - h)
+
+
+def load_exported(directory, name: str = "uav200", dt: float = 0.01) -> jsbsim.FGFDMExec:
+    """The exported aircraft ``directory/aircraft/NAME`` in a new JSBSim executive with time
+    step ``dt`` (s) and the integrators of :data:`INTEGRATORS`, its messages silenced.
+
+    Raises
+    ------
+    ValueError
+        If ``directory`` holds no aircraft ``name`` or JSBSim cannot load it, or for a ``dt``
+        outside (0, 1] s.
+    """
+    dt = _checks.in_range("dt", dt, 0.0, 1.0, low_open=True)
+    if not isinstance(name, str):
+        raise TypeError(f"name must be a str; got {type(name).__name__}")
+    path = Path(directory) / "aircraft" / name / f"{name}.xml"
+    if not path.is_file():
+        raise ValueError(f"directory {str(directory)!r} holds no aircraft {name!r} (no {path}); "
+                         f"write it with export_jsbsim")
+    fdm = jsbsim.FGFDMExec(str(directory))
+    fdm.set_debug_level(0)
+    if not fdm.load_model(name):
+        raise ValueError(f"JSBSim cannot load the aircraft {str(path)!r}")
+    fdm.set_dt(dt)
+    for prop, value in INTEGRATORS.items():
+        fdm[prop] = value
+    return fdm
+
+
+def _initial(fdm: jsbsim.FGFDMExec, airspeed: float, gamma: float, altitude: float) -> None:
+    """Initial conditions of a wings-level flight heading north, then ``run_ic``."""
+    fdm["ic/h-sl-ft"] = geometric_height(altitude) / M_PER_FT
+    fdm["ic/vt-fps"] = airspeed / M_PER_FT
+    fdm["ic/gamma-deg"] = math.degrees(gamma)
+    fdm["ic/beta-deg"] = 0.0
+    fdm["ic/phi-deg"] = 0.0
+    fdm["ic/psi-true-deg"] = 0.0
+    fdm["ic/lat-geod-deg"] = 0.0
+    fdm["ic/long-gc-deg"] = 0.0
+    for rate in ("p", "q", "r"):
+        fdm[f"ic/{rate}-rad_sec"] = 0.0
+    for cmd in ("elevator", "aileron", "rudder", "throttle", "pitch-trim", "steer"):
+        fdm[f"fcs/{cmd}-cmd-norm"] = 0.0
+    for side in ("left", "right"):
+        fdm[f"fcs/{side}-brake-cmd-norm"] = 0.0
+    if not fdm.run_ic():
+        raise ValueError("JSBSim's run_ic failed")
+
+
+def _condition(airspeed, gamma, altitude) -> tuple[float, float, float]:
+    V = _checks.positive("airspeed", airspeed)
+    gamma = _checks.in_range("gamma", gamma, -math.pi / 4, math.pi / 4)
+    h = check_height("altitude", altitude)
+    return V, gamma, h
+
+
+def trim_jsbsim(fdm: jsbsim.FGFDMExec, params: AircraftParams, airspeed: float,
+                gamma: float = 0.0, altitude: float = 0.0) -> TrimPoint:
+    """Trim the exported aircraft loaded in ``fdm`` (:func:`load_exported`) with JSBSim's full
+    trim at ``airspeed`` (m/s), flight-path angle ``gamma`` (rad) and ``altitude`` (m, ours:
+    geopotential) in still air, heading north.
+
+    The result is a :class:`~aimc.uav.TrimPoint` of JSBSim's solution: α and θ
+    (``aero/alpha-rad``, ``attitude/theta-rad``), the elevator ``fcs/elevator-pos-rad`` and the
+    throttle ``aimc/throttle``; ``residual`` is the largest of JSBSim's remaining
+    accelerations |u̇|, |ẇ| (m/s²) and |q̇| (rad/s²). ``fdm`` is left at the trim.
+
+    Raises
+    ------
+    ValueError
+        For a condition outside its range, or if JSBSim's trim fails there (naming the
+        condition).
+    """
+    params = as_params(params)
+    V, gamma, h = _condition(airspeed, gamma, altitude)
+    _initial(fdm, V, gamma, h)
+    try:
+        fdm.do_trim(1)
+    except jsbsim.TrimFailureError:
+        raise ValueError(f"JSBSim's trim fails at {V:g} m/s, γ = {math.degrees(gamma):.2f}°, "
+                         f"altitude {h:g} m") from None
+    alpha = fdm["aero/alpha-rad"]
+    theta = fdm["attitude/theta-rad"]
+    elevator = fdm["fcs/elevator-pos-rad"]
+    throttle = fdm[THROTTLE_PROPERTY]
+    residual = max(abs(fdm["accelerations/udot-ft_sec2"]) * M_PER_FT,
+                   abs(fdm["accelerations/wdot-ft_sec2"]) * M_PER_FT,
+                   abs(fdm["accelerations/qdot-rad_sec2"]))
+    z = np.array([V, alpha, 0.0, 0.0, 0.0, 0.0, 0.0, theta, 0.0, h])
+    ctrl = np.array([elevator, 0.0, 0.0, throttle])
+    return TrimPoint(V, gamma, h, float(alpha), float(theta), float(elevator), float(throttle),
+                     z, ctrl, full_state(z, ctrl), float(residual))
+
+
+def linearize_jsbsim(fdm: jsbsim.FGFDMExec, point: TrimPoint,
+                     params: AircraftParams) -> LinearModel:
+    """``jsbsim.FGLinearization`` of ``fdm`` at its trim (:func:`trim_jsbsim`, ``point``) as a
+    :class:`~aimc.uav.LinearModel` in our variables ``[V, α, β, p, q, r, φ, θ, ψ, h]`` (m/s,
+    rad, rad/s, m) and inputs ``[δe, δa, δr, δT]`` (rad, throttle 0–1).
+
+    JSBSim's state also holds latitude and longitude, which are left out (nothing depends on
+    them on the exported planet); its inputs are the normalised commands, which are scaled by
+    the surfaces' limits. The units change B, not the eigenvalues of A.
+    """
+    params = as_params(params)
+    lin = jsbsim.FGLinearization(fdm)
+    A_j, B_j = np.asarray(lin.system_matrix), np.asarray(lin.input_matrix)
+    xi = [list(lin.x_names).index(n) for n in _Z_FROM_JSBSIM]
+    ui = [list(lin.u_names).index(n) for n in _U_FROM_JSBSIM]
+    zi = list(_Z_FROM_JSBSIM.values())
+    ci = list(_U_FROM_JSBSIM.values())
+    scale = np.ones(10)  # JSBSim's unit of each z, in ours
+    scale[0] = scale[9] = M_PER_FT
+    A = np.zeros((10, 10))
+    B = np.zeros((10, 4))
+    A[np.ix_(zi, zi)] = A_j[np.ix_(xi, xi)]
+    B[np.ix_(zi, ci)] = B_j[np.ix_(xi, ui)]
+    A = scale[:, None] * A / scale[None, :]
+    s = params["surfaces"]
+    per_input = np.array([math.radians(s[f"{k}_limit_deg"]) for k in
+                          ("elevator", "aileron", "rudder")] + [1.0])
+    B = scale[:, None] * B / per_input[None, :]
+    return LinearModel(point, A, B)
+
+
+@dataclass(frozen=True)
+class Doublet:
+    """One doublet flown in both engines.
+
+    Attributes
+    ----------
+    surface : str
+        ``"elevator"`` or ``"aileron"``.
+    time : numpy.ndarray
+        (n,) s, from the trim at 0.
+    command : numpy.ndarray
+        (n,) the doublet added to the trim command (rad) over the step that starts there.
+    ours, jsbsim : dict of str to numpy.ndarray
+        Each signal's departure from trim (n,) in rad or rad/s: ``q`` and ``alpha`` for the
+        elevator, ``p`` and ``phi`` for the aileron.
+    rms_fraction : dict of str to float
+        rms(ours − jsbsim)/rms(ours) of each signal.
+    """
+
+    surface: str
+    time: np.ndarray
+    command: np.ndarray
+    ours: dict
+    jsbsim: dict
+    rms_fraction: dict
+
+
+def doublet_command(t, amplitude: float, start: float = 1.0, width: float = 1.0):
+    """``amplitude`` over [start, start + width), −``amplitude`` over the next width, 0 else."""
+    t = np.asarray(t, dtype=float)
+    return np.where((t >= start) & (t < start + width), amplitude,
+                    np.where((t >= start + width) & (t < start + 2 * width), -amplitude, 0.0))
+
+
+def _fly_ours(params, point: TrimPoint, surface: str, command: np.ndarray, dt: float):
+    ac = Aircraft(params, batch=1, dt=dt, sensors=False)
+    ac.reset(point.state)
+    n = command.size
+    out = {k: np.zeros(n + 1) for k in ("q", "alpha", "p", "phi")}
+
+    def record(i):
+        out["q"][i], out["p"][i] = ac.X[0, X_Q], ac.X[0, X_P]
+        out["alpha"][i], out["phi"][i] = ac.alpha[0], ac.euler[0, 0]
+
+    record(0)
+    C = np.zeros((1, N_CMD))
+    C[0, C_ELEVATOR], C[0, C_THROTTLE] = point.elevator, point.throttle
+    col = C_ELEVATOR if surface == "elevator" else C_AILERON
+    base = C[0, col]
+    for i in range(n):
+        C[0, col] = base + command[i]
+        ac.step(C)
+        record(i + 1)
+    return out
+
+
+def _fly_jsbsim(fdm, params, surface: str, command: np.ndarray, lead: bool):
+    """The doublet in ``fdm`` (at its trim): before each ``run()`` the command of the step
+    (``lead=False``) or of the next one (``lead=True``, see the module docstring)."""
+    limit = math.radians(params["surfaces"][f"{surface}_limit_deg"])
+    prop = f"fcs/{surface}-cmd-norm"
+    base = fdm[prop]
+    n = command.size
+    out = {k: np.zeros(n + 1) for k in ("q", "alpha", "p", "phi")}
+
+    def record(i):
+        out["q"][i], out["p"][i] = fdm["velocities/q-rad_sec"], fdm["velocities/p-rad_sec"]
+        out["alpha"][i], out["phi"][i] = fdm["aero/alpha-rad"], fdm["attitude/phi-rad"]
+
+    record(0)
+    for i in range(n):
+        j = min(i + 1, n - 1) if lead else i
+        fdm[prop] = base + command[j] / limit
+        fdm.run()
+        record(i + 1)
+    return out
+
+
+def doublets(params: AircraftParams, directory, airspeed: float, gamma: float = 0.0,
+             altitude: float = 0.0, *, name: str = "uav200", dt: float = 0.01,
+             duration: float = 10.0, amplitude_deg: float = 1.0,
+             lead: bool = True) -> dict[str, Doublet]:
+    """An elevator and an aileron doublet from trim, ``duration`` s each, flown in our
+    :class:`~aimc.uav.Aircraft` (from our trim) and in JSBSim (from its trim), both with step
+    ``dt`` (s): the surface at its trim plus ``amplitude_deg`` for 1 s from t = 1 s, minus it
+    for the next second, the throttle held at trim.
+
+    Returns
+    -------
+    dict
+        ``{"elevator": Doublet, "aileron": Doublet}`` (:class:`Doublet`): q and α after the
+        elevator doublet, p and φ after the aileron one, each signal's departure from trim.
+    """
+    params = as_params(params)
+    V, gamma, h = _condition(airspeed, gamma, altitude)
+    dt = _checks.in_range("dt", dt, 0.0, 1.0, low_open=True)
+    duration = _checks.in_range("duration", duration, 3.0, 600.0)
+    amp = math.radians(_checks.in_range("amplitude_deg", amplitude_deg, 0.0, 10.0,
+                                        low_open=True))
+    point = trim(params, V, gamma, h)
+    n = round(duration / dt)
+    t = np.arange(n + 1) * dt
+    command = doublet_command(t[:-1], amp)
+    result = {}
+    for surface, signals in (("elevator", ("q", "alpha")), ("aileron", ("p", "phi"))):
+        fdm = load_exported(directory, name, dt)
+        trim_jsbsim(fdm, params, V, gamma, h)
+        ours = _fly_ours(params, point, surface, command, dt)
+        theirs = _fly_jsbsim(fdm, params, surface, command, lead)
+        ours = {k: ours[k] - ours[k][0] for k in signals}
+        theirs = {k: theirs[k] - theirs[k][0] for k in signals}
+        frac = {k: float(np.sqrt(np.mean((ours[k] - theirs[k]) ** 2))
+                         / np.sqrt(np.mean(ours[k] ** 2))) for k in signals}
+        result[surface] = Doublet(surface, t, command, ours, theirs, frac)
+    return result
+
+
+def _rel(a: float, b: float) -> float:
+    return abs(b - a) / abs(a) if a != 0 else abs(b - a)
+
+
+def compare(params: AircraftParams, directory, airspeed: float, gamma: float = 0.0,
+            altitude: float = 0.0, *, name: str = "uav200", dt: float = 0.01,
+            with_doublets: bool = True) -> list[dict]:
+    """Ours against JSBSim at one condition: trim (α, δe, δT), the modes (short period,
+    phugoid, Dutch roll ωn and ζ, roll time constant, spiral eigenvalue) and, with
+    ``with_doublets``, the doublets' rms fractions (:func:`doublets`).
+
+    Returns
+    -------
+    list of dict
+        One row per quantity: ``quantity``, ``ours``, ``jsbsim``, ``difference`` (relative,
+        or absolute for the spiral eigenvalue and the doublets' fractions), ``tolerance``
+        (:data:`TOLERANCES`) and ``met``.
+    """
+    params = as_params(params)
+    V, gamma, h = _condition(airspeed, gamma, altitude)
+    ours_pt = trim(params, V, gamma, h)
+    fdm = load_exported(directory, name, dt)
+    theirs_pt = trim_jsbsim(fdm, params, V, gamma, h)
+    ours_m = modes(linearize(ours_pt, params))
+    theirs_m = modes(linearize_jsbsim(fdm, theirs_pt, params))
+    rows = []
+
+    def row(quantity, a, b, kind):
+        absolute = kind in ("spiral", "doublet")
+        diff = abs(b - a) if kind == "spiral" else (b if kind == "doublet" else _rel(a, b))
+        rows.append({"quantity": quantity, "ours": a, "jsbsim": b, "difference": diff,
+                     "absolute": absolute, "tolerance": TOLERANCES[kind],
+                     "met": bool(diff <= TOLERANCES[kind])})
+
+    for q in ("alpha", "elevator", "throttle"):
+        row(f"trim {q}", getattr(ours_pt, q), getattr(theirs_pt, q), "trim")
+    for mode in ("short_period", "phugoid", "dutch_roll"):
+        for k in ("wn", "zeta"):
+            row(f"{mode} {k}", ours_m[mode][k], theirs_m[mode][k], "modes")
+    row("roll tau", ours_m["roll"]["tau"], theirs_m["roll"]["tau"], "modes")
+    row("spiral eigenvalue", ours_m["spiral"]["eigenvalue"], theirs_m["spiral"]["eigenvalue"],
+        "spiral")
+    if with_doublets:
+        for surface, d in doublets(params, directory, V, gamma, h, name=name, dt=dt).items():
+            for k, frac in d.rms_fraction.items():
+                row(f"{surface} doublet {k}", 0.0, frac, "doublet")
+    return rows
