@@ -67,7 +67,11 @@ Where JSBSim differs
   angle of our slip speed at :data:`CORNERING_SPEED`, 10 m/s), and below about 0.1 ft/s it
   holds the wheels with static friction (Lagrange multipliers) rather than smoothing. The
   tail contact has the main gear's spring and damper and ``mu_side`` as static and dynamic
-  friction, as our skid does.
+  friction, as our skid does. Standing still the shipped aircraft settles in JSBSim to the
+  c.g. height of the hand statics (0.5115 m) and θ = 0.52° (0.49° by hand, with our vertical
+  deflections), but JSBSim's friction solver chatters at a 10 ms step: a few mm/s unbraked
+  and, with full brakes, a limit cycle of ±0.2 m/s and θ between 0.13° and 0.92° that creeps
+  0.8 m in 10 s (±0.03 m/s at a 2 ms step). Ours, smoothed, stands still.
 
 The file's header comment names the parameter file it came from.
 """

@@ -18,14 +18,15 @@ standard (:data:`aimc.uav.atmosphere.R_EARTH`). A height h of ours is given to J
 geometric height r0 h/(r0 − h) whose geopotential height is h (4,002.5 m for 4,000 m), so that
 both fly in the same air.
 
-Time steps. JSBSim's executive integrates first, with the accelerations computed at the end of
-the previous frame, and then runs its flight-control system and forces: a command set before
-``run()`` reaches the state one frame later than a command of our ``Aircraft.step`` does. The
-doublets therefore give JSBSim each command one frame ahead (``lead=True``, the default), so
-that the states both engines report at a time have seen the same commands; ``lead=False``
-flies JSBSim as a user would drive it, a frame behind. JSBSim's integrators are set by
-:data:`INTEGRATORS` (Adams–Bashforth of 4th order for the rates and positions, instead of its
-defaults, Euler for the rotational ones); ours is RK4 with the commands held over the step.
+Time steps. Both engines take the same step ``dt`` with the commands held over it, and a
+command given before a step acts within it in both (JSBSim's flight-control system runs before
+its forces). JSBSim's integrators are set by :data:`INTEGRATORS` (Adams–Bashforth of 4th
+order for the rates and positions; its defaults, Euler for the rotational ones, double the
+doublets' differences); ours is RK4. What remains of the doublets' differences (2–3 % of q at
+dt = 0.01 s, halving with dt) is JSBSim's actuator: its trapezoidal lag averages the command of
+the step with the one before and so lags ours by half a step (our model with its commands
+half a step late agrees with JSBSim to 0.1 %). The actuators' lag coefficients are computed from
+the time step when the aircraft loads, so :func:`load_exported` sets it before.
 """
 
 from __future__ import annotations
@@ -87,9 +88,9 @@ def load_exported(directory, name: str = "uav200", dt: float = 0.01) -> jsbsim.F
                          f"write it with export_jsbsim")
     fdm = jsbsim.FGFDMExec(str(directory))
     fdm.set_debug_level(0)
+    fdm.set_dt(dt)  # before loading: the actuators compute their lag's coefficients from it
     if not fdm.load_model(name):
         raise ValueError(f"JSBSim cannot load the aircraft {str(path)!r}")
-    fdm.set_dt(dt)
     for prop, value in INTEGRATORS.items():
         fdm[prop] = value
     return fdm
@@ -247,9 +248,8 @@ def _fly_ours(params, point: TrimPoint, surface: str, command: np.ndarray, dt: f
     return out
 
 
-def _fly_jsbsim(fdm, params, surface: str, command: np.ndarray, lead: bool):
-    """The doublet in ``fdm`` (at its trim): before each ``run()`` the command of the step
-    (``lead=False``) or of the next one (``lead=True``, see the module docstring)."""
+def _fly_jsbsim(fdm, params, surface: str, command: np.ndarray):
+    """The doublet in ``fdm`` (at its trim): before each ``run()`` the command of the step."""
     limit = math.radians(params["surfaces"][f"{surface}_limit_deg"])
     prop = f"fcs/{surface}-cmd-norm"
     base = fdm[prop]
@@ -262,8 +262,7 @@ def _fly_jsbsim(fdm, params, surface: str, command: np.ndarray, lead: bool):
 
     record(0)
     for i in range(n):
-        j = min(i + 1, n - 1) if lead else i
-        fdm[prop] = base + command[j] / limit
+        fdm[prop] = base + command[i] / limit
         fdm.run()
         record(i + 1)
     return out
@@ -271,12 +270,13 @@ def _fly_jsbsim(fdm, params, surface: str, command: np.ndarray, lead: bool):
 
 def doublets(params: AircraftParams, directory, airspeed: float, gamma: float = 0.0,
              altitude: float = 0.0, *, name: str = "uav200", dt: float = 0.01,
-             duration: float = 10.0, amplitude_deg: float = 1.0,
-             lead: bool = True) -> dict[str, Doublet]:
+             duration: float = 10.0, amplitude_deg: float = 1.0) -> dict[str, Doublet]:
     """An elevator and an aileron doublet from trim, ``duration`` s each, flown in our
     :class:`~aimc.uav.Aircraft` (from our trim) and in JSBSim (from its trim), both with step
     ``dt`` (s): the surface at its trim plus ``amplitude_deg`` for 1 s from t = 1 s, minus it
-    for the next second, the throttle held at trim.
+    for the next second, the throttle held at trim. At the default 1° the rate limits do not
+    bind (the 2° step asks 40°/s of the shipped surfaces' 60°/s); at 3° they do, and JSBSim's
+    actuator, which rate-limits its lag's output, lags ours further (6 % of q).
 
     Returns
     -------
@@ -299,13 +299,16 @@ def doublets(params: AircraftParams, directory, airspeed: float, gamma: float = 
         fdm = load_exported(directory, name, dt)
         trim_jsbsim(fdm, params, V, gamma, h)
         ours = _fly_ours(params, point, surface, command, dt)
-        theirs = _fly_jsbsim(fdm, params, surface, command, lead)
+        theirs = _fly_jsbsim(fdm, params, surface, command)
         ours = {k: ours[k] - ours[k][0] for k in signals}
         theirs = {k: theirs[k] - theirs[k][0] for k in signals}
-        frac = {k: float(np.sqrt(np.mean((ours[k] - theirs[k]) ** 2))
-                         / np.sqrt(np.mean(ours[k] ** 2))) for k in signals}
+        frac = {k: _rms(ours[k] - theirs[k]) / _rms(ours[k]) for k in signals}
         result[surface] = Doublet(surface, t, command, ours, theirs, frac)
     return result
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(x ** 2)))
 
 
 def _rel(a: float, b: float) -> float:
@@ -322,9 +325,10 @@ def compare(params: AircraftParams, directory, airspeed: float, gamma: float = 0
     Returns
     -------
     list of dict
-        One row per quantity: ``quantity``, ``ours``, ``jsbsim``, ``difference`` (relative,
-        or absolute for the spiral eigenvalue and the doublets' fractions), ``tolerance``
-        (:data:`TOLERANCES`) and ``met``.
+        One row per quantity: ``quantity``, ``ours``, ``jsbsim`` (for a doublet's signal its
+        rms in each engine), ``difference`` (relative; absolute for the spiral eigenvalue
+        (1/s); for a doublet rms(ours − jsbsim)/rms(ours)), ``absolute`` (whether the
+        difference is not relative), ``tolerance`` (:data:`TOLERANCES`) and ``met``.
     """
     params = as_params(params)
     V, gamma, h = _condition(airspeed, gamma, altitude)
@@ -335,9 +339,10 @@ def compare(params: AircraftParams, directory, airspeed: float, gamma: float = 0
     theirs_m = modes(linearize_jsbsim(fdm, theirs_pt, params))
     rows = []
 
-    def row(quantity, a, b, kind):
+    def row(quantity, a, b, kind, diff=None):
         absolute = kind in ("spiral", "doublet")
-        diff = abs(b - a) if kind == "spiral" else (b if kind == "doublet" else _rel(a, b))
+        if diff is None:
+            diff = abs(b - a) if kind == "spiral" else _rel(a, b)
         rows.append({"quantity": quantity, "ours": a, "jsbsim": b, "difference": diff,
                      "absolute": absolute, "tolerance": TOLERANCES[kind],
                      "met": bool(diff <= TOLERANCES[kind])})
@@ -353,5 +358,6 @@ def compare(params: AircraftParams, directory, airspeed: float, gamma: float = 0
     if with_doublets:
         for surface, d in doublets(params, directory, V, gamma, h, name=name, dt=dt).items():
             for k, frac in d.rms_fraction.items():
-                row(f"{surface} doublet {k}", 0.0, frac, "doublet")
+                row(f"{surface} doublet {k} (rms)", _rms(d.ours[k]), _rms(d.jsbsim[k]),
+                    "doublet", frac)
     return rows
