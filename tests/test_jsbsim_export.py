@@ -13,15 +13,8 @@ jsbsim = pytest.importorskip("jsbsim")
 
 from aimc.jsbsim import export_jsbsim  # noqa: E402
 from aimc.jsbsim.export import KG_PER_SLUG, M_PER_FT, N_PER_LBF  # noqa: E402
-from aimc.jsbsim.validate import (  # noqa: E402
-    TOLERANCES,
-    compare,
-    doublets,
-    geometric_height,
-    linearize_jsbsim,
-    load_exported,
-    trim_jsbsim,
-)
+from aimc.jsbsim.model import JSBSimModel, geometric_height  # noqa: E402
+from aimc.jsbsim.validate import TOLERANCES, compare, doublets, load_exported  # noqa: E402
 from aimc.uav import linearize, load_params, modes, trim  # noqa: E402
 from aimc.uav.atmosphere import G0, RHO0, density  # noqa: E402
 
@@ -39,6 +32,16 @@ def exported(params, tmp_path_factory):
     root = tmp_path_factory.mktemp("jsbsim")
     export_jsbsim(params, root)
     return root
+
+
+_MODELS = {}
+
+
+def jsbsim_model(exported, params):
+    """The exported aircraft as a JSBSimModel (built once: it sweeps and probes JSBSim)."""
+    if exported not in _MODELS:
+        _MODELS[exported] = JSBSimModel(exported, params=params)
+    return _MODELS[exported]
 
 
 def test_export_writes_a_loadable_aircraft_with_its_source(params, tmp_path):
@@ -80,10 +83,11 @@ def test_product_of_inertia_sign_matches_ours(params, tmp_path):
     tilted = params.with_values(mass={"Ixz": 40.0})
     export_jsbsim(tilted, tmp_path)
     fdm = load_exported(tmp_path)
-    point = trim_jsbsim(fdm, tilted, *CRUISE)
+    model = JSBSimModel(tmp_path, params=tilted)
+    point = model.trim(*CRUISE, fdm=fdm)
     slug_ft2 = KG_PER_SLUG * M_PER_FT ** 2
     assert fdm["inertia/ixz-slugs_ft2"] * slug_ft2 == pytest.approx(-40.0, rel=1e-9)
-    theirs = modes(linearize_jsbsim(fdm, point, tilted))
+    theirs = modes(model.linearize(point))
     ours = modes(linearize(trim(tilted, *CRUISE), tilted))
     assert ours["dutch_roll"]["zeta"] != pytest.approx(
         modes(linearize(trim(params, *CRUISE), params))["dutch_roll"]["zeta"], rel=0.03)
@@ -96,7 +100,7 @@ def test_product_of_inertia_sign_matches_ours(params, tmp_path):
 @pytest.mark.parametrize("condition", [CRUISE, LANDING], ids=["cruise", "landing"])
 def test_trim_and_thrust_match_ours(params, exported, condition):
     fdm = load_exported(exported)
-    theirs = trim_jsbsim(fdm, params, *condition)
+    theirs = jsbsim_model(exported, params).trim(*condition, fdm=fdm)
     ours = trim(params, *condition)
     for q in ("alpha", "elevator", "throttle"):
         assert getattr(theirs, q) == pytest.approx(getattr(ours, q), rel=TOLERANCES["trim"]), q
@@ -137,7 +141,7 @@ def test_doublets_match_ours(params, exported, condition):
 
 def test_surfaces_signs_lag_and_rate_limit(params, exported):
     fdm = load_exported(exported)
-    trim_jsbsim(fdm, params, *CRUISE)
+    jsbsim_model(exported, params).trim(*CRUISE, fdm=fdm)
     de0 = fdm["fcs/elevator-pos-rad"]
     limit = math.radians(25.0)
     # a small step: the first-order lag of τ = 0.05 s, exp(−t/τ) after 0.2 s

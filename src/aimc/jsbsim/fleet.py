@@ -133,7 +133,7 @@ class JSBSimFleet:
         self._last = np.zeros((3, self.batch))
         self.X = np.zeros((self.batch, N_STATE))
         self._R = np.zeros((self.batch, 3, 3))
-        self._throttle_property = ("aimc/throttle" if model.params is not None
+        self._throttle_property = ("aimc/throttle" if model.has_property("aimc/throttle")
                                    else "fcs/throttle-pos-norm")
         self._air = np.zeros((self.batch, 4))  # airspeed, u, v, w relative to the air (m/s)
         self._wow = np.zeros(self.batch, dtype=bool)

@@ -54,7 +54,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _checks
 from ..uav.airframe import Airframe
+from ..uav.atmosphere import R_EARTH, check_height
 from ..uav.dynamics import X_AILERON, X_ELEVATOR, X_PD, X_RUDDER, X_THROTTLE
 from ..uav.trim import LinearModel, TrimPoint, full_state
 
@@ -63,6 +65,14 @@ INCH = 0.0254  # m per in
 KT = 1852.0 / 3600.0  # m/s per kt
 #: The internal model's condition of a JSBSim aircraft: 100 kt at 5,000 ft, level.
 JSBSIM_NOMINAL = {"airspeed": 100.0 * KT, "gamma": 0.0, "altitude": 5000.0 * FT}
+#: JSBSim's integrators (``simulation/integrator/...``) for every aircraft aimc loads: 5 is
+#: Adams–Bashforth of 4th order (JSBSim's codes: 0 none, 1 rectangular Euler, 2 trapezoidal,
+#: 3–5 Adams–Bashforth 2–4); JSBSim's default, Euler for the rotational ones, doubles the
+#: exported aircraft's doublet differences from our RK4 (:mod:`aimc.jsbsim.validate`).
+INTEGRATORS = {"simulation/integrator/rate/rotational": 5,
+               "simulation/integrator/rate/translational": 5,
+               "simulation/integrator/position/rotational": 5,
+               "simulation/integrator/position/translational": 5}
 #: Approach speed per stall speed, and the steep segment's glide slope (deg), of a JSBSim
 #: aircraft's default track.
 APPROACH_FACTOR = 1.3
@@ -90,6 +100,33 @@ def _jsbsim():
         raise ImportError("the jsbsim engine needs the jsbsim package (pip install "
                           "'jsbsim>=1.2')") from exc
     return jsbsim
+
+
+def geometric_height(h: float) -> float:
+    """The geometric height (m) whose geopotential height is ``h`` (m): r0 h/(r0 − h). Our
+    heights are geopotential (the ISA's); JSBSim's ``ic/h-sl-ft`` is geometric (4,002.5 m for
+    4,000 m; 1.6 mm at 100 m)."""
+    return R_EARTH * h / (R_EARTH - h)
+
+
+def load_fdm(root, model: str, dt: float = PROBE_DT, output_path=None):
+    """A new ``jsbsim.FGFDMExec`` at ``root`` with ``model`` loaded, quiet, stepping ``dt`` (s)
+    with the integrators of :data:`INTEGRATORS`. The step is set before the model loads: JSBSim
+    computes its actuators' lag coefficients from it then."""
+    jsbsim = _jsbsim()
+    with quiet():
+        fdm = jsbsim.FGFDMExec(str(root))
+        fdm.set_debug_level(0)
+        if output_path is not None:
+            fdm.set_output_path(str(output_path))  # aircraft that log to a file log there
+        fdm.set_dt(dt)
+        loaded = fdm.load_model(model)
+        fdm.disable_output()
+    if not loaded:
+        raise ValueError(f"JSBSim could not load {model!r} from {str(root)!r}")
+    for prop, value in INTEGRATORS.items():
+        fdm[prop] = value
+    return fdm
 
 
 @contextlib.contextmanager
@@ -220,17 +257,7 @@ class JSBSimModel:
     # -- JSBSim instances -------------------------------------------------------------------
     def new_fdm(self, dt: float = PROBE_DT):
         """A fresh ``jsbsim.FGFDMExec`` with the aircraft loaded, quiet, stepping ``dt`` (s)."""
-        jsbsim = _jsbsim()
-        with quiet():
-            fdm = jsbsim.FGFDMExec(str(self.root))
-            fdm.set_debug_level(0)
-            fdm.set_output_path(self._outdir.name)  # aircraft that log to a file log there
-            loaded = fdm.load_model(self.model)
-            fdm.disable_output()
-        if not loaded:
-            raise ValueError(f"JSBSim could not load {self.model!r} from {str(self.root)!r}")
-        fdm.set_dt(dt)
-        return fdm
+        return load_fdm(self.root, self.model, dt, self._outdir.name)
 
     def set_condition(self, fdm, airspeed: float, gamma: float, altitude: float,
                       heading: float = 0.0, north: float = 0.0, east: float = 0.0) -> None:
@@ -239,7 +266,7 @@ class JSBSimModel:
         fdm["ic/lat-geod-rad"] = north / EARTH_MERIDIAN
         fdm["ic/long-gc-rad"] = east / EARTH_EQUATOR
         fdm["ic/terrain-elevation-ft"] = 0.0
-        fdm["ic/h-agl-ft"] = altitude / FT
+        fdm["ic/h-sl-ft"] = geometric_height(altitude) / FT
         fdm["ic/vt-fps"] = airspeed / FT
         fdm["ic/gamma-deg"] = math.degrees(gamma)
         fdm["ic/psi-true-deg"] = math.degrees(heading)
@@ -252,21 +279,32 @@ class JSBSimModel:
             fdm.run_ic()
 
     # -- trim and linearisation ------------------------------------------------------------
-    def trim(self, airspeed: float, gamma: float, altitude: float) -> TrimPoint:
+    def trim(self, airspeed: float, gamma: float, altitude: float, fdm=None) -> TrimPoint:
         """JSBSim's full trim at a true airspeed (m/s), flight-path angle (rad) and height
-        (m) in still air, heading north.
+        (m, geopotential as ours) in still air, heading north, every command at 0 first; in
+        the model's own JSBSim instance or in ``fdm`` (one of :meth:`new_fdm`), which is left
+        at the trim. ``ctrl`` holds the deflections JSBSim trimmed to (rad) and the throttle
+        command; ``residual`` the largest of JSBSim's remaining |u̇|, |ẇ| (m/s²) and |q̇|
+        (rad/s²).
 
         Raises
         ------
         ValueError
-            If JSBSim's trim fails there.
+            For a condition outside its range (airspeed > 0, |γ| ≤ 45°, a height in the
+            modelled atmosphere), or if JSBSim's trim fails there.
         """
-        return self._trim(self._fdm, airspeed, gamma, altitude)
+        airspeed = _checks.positive("airspeed", airspeed)
+        gamma = _checks.in_range("gamma", gamma, -math.pi / 4, math.pi / 4)
+        altitude = check_height("altitude", altitude)
+        return self._trim(self._fdm if fdm is None else fdm, airspeed, gamma, altitude)
 
     def _trim(self, fdm, airspeed, gamma, altitude) -> TrimPoint:
         jsbsim = _jsbsim()
         for axis in ("north", "east", "down"):
             fdm[f"atmosphere/wind-{axis}-fps"] = 0.0
+        for cmd in ("elevator", "aileron", "rudder", "throttle", "pitch-trim", "roll-trim",
+                    "yaw-trim", "steer", "left-brake", "right-brake"):
+            fdm[f"fcs/{cmd}-cmd-norm"] = 0.0
         self.set_condition(fdm, airspeed, gamma, altitude)
         try:
             with quiet():
@@ -348,10 +386,13 @@ class JSBSimModel:
         for trim_cmd in ("pitch", "roll", "yaw"):
             fdm[f"fcs/{trim_cmd}-trim-cmd-norm"] = 0.0
 
+    def has_property(self, name: str) -> bool:
+        """Whether the aircraft defines the JSBSim property ``name``."""
+        return bool(self._fdm.get_property_manager().hasNode(name))
+
     def _position_property(self, name: str) -> str:
-        catalog = set(p.split(" ")[0] for p in self._fdm.get_property_catalog())
         for prop in SURFACES[name][1]:
-            if prop in catalog:
+            if self.has_property(prop):
                 return prop
         raise ValueError(f"{self.model}: no {name} deflection property among "
                          f"{', '.join(SURFACES[name][1])}")
@@ -399,11 +440,14 @@ class JSBSimModel:
 
     def _step_time(self, name: str) -> float:
         """63 % time (s) of a small step: the elevator's deflection, or the thrust for a
-        throttle step from 0.4 to 0.5, flown from straight flight."""
+        throttle step from 0.4 to 0.5 (an exported aircraft's lagged throttle ``aimc/throttle``,
+        which its thrust is proportional to), flown from straight flight."""
         fdm = self._fdm
         self._probe_start()
         if name == "throttle":
-            prop, cmd, x0, x1 = "propulsion/engine[0]/thrust-lbs", "fcs/throttle-cmd-norm", 0.4, 0.5
+            prop = ("aimc/throttle" if self.has_property("aimc/throttle")
+                    else "propulsion/engine[0]/thrust-lbs")
+            cmd, x0, x1 = "fcs/throttle-cmd-norm", 0.4, 0.5
         else:
             s = self.surfaces[name]
             prop, cmd, x0, x1 = s.position, s.command, 0.0, 0.2

@@ -2,11 +2,9 @@
 
 * :func:`load_exported` loads the exported aircraft into a ``jsbsim.FGFDMExec`` with the time
   step and integrators of the comparison;
-* :func:`trim_jsbsim` trims it with JSBSim's own trim (``do_trim(1)``, full) at an airspeed,
-  flight-path angle and height, and returns the result as a :class:`~aimc.uav.TrimPoint`;
-* :func:`linearize_jsbsim` linearises it there with ``jsbsim.FGLinearization`` and returns a
-  :class:`~aimc.uav.LinearModel` in our variables and units, so that
-  :func:`aimc.uav.modes` finds its modes exactly as it finds ours;
+* trims and linearisations are :class:`~aimc.jsbsim.JSBSimModel`'s (JSBSim's ``do_trim(1)``
+  and ``FGLinearization`` in our variables and units), so that :func:`aimc.uav.modes` finds
+  JSBSim's modes exactly as it finds ours;
 * :func:`doublets` flies an elevator doublet (q, α) and an aileron doublet (p, φ) from trim in
   both engines and gives each signal's rms difference as a fraction of its rms;
 * :func:`compare` puts the three side by side with our :func:`~aimc.uav.trim`,
@@ -15,16 +13,16 @@
 Heights. Our model reads its height as geopotential (the ISA's); JSBSim's initial height
 ``ic/h-sl-ft`` is geometric, and its atmosphere converts it with the earth radius of the 1976
 standard (:data:`aimc.uav.atmosphere.R_EARTH`). A height h of ours is given to JSBSim as the
-geometric height r0 h/(r0 − h) whose geopotential height is h (4,002.5 m for 4,000 m), so that
-both fly in the same air.
+geometric height r0 h/(r0 − h) whose geopotential height is h (4,002.5 m for 4,000 m,
+:func:`~aimc.jsbsim.model.geometric_height`), so that both fly in the same air.
 
-Time steps. Both engines take the same step ``dt`` with the commands held over it, and a
-command given before a step acts within it in both (JSBSim's flight-control system runs before
-its forces). JSBSim's integrators are set by :data:`INTEGRATORS` (Adams–Bashforth of 4th
-order for the rates and positions; its defaults, Euler for the rotational ones, double the
-doublets' differences); ours is RK4. What remains of the doublets' differences (2–3 % of q at
-dt = 0.01 s, halving with dt) is JSBSim's actuator: its trapezoidal lag averages the command of
-the step with the one before and so lags ours by half a step (our model with its commands
+Time steps. Both engines take the same step ``dt`` with the commands held over it, and a command
+given before a step acts within it in both (JSBSim's flight-control system runs before its
+forces). JSBSim's integrators are set by :data:`~aimc.jsbsim.model.INTEGRATORS` (Adams–Bashforth
+of 4th order for the rates and positions; its defaults, Euler for the rotational ones, double
+the doublets' differences); ours is RK4. What remains of the doublets' differences (2–3 % of q
+at dt = 0.01 s, halving with dt) is JSBSim's actuator: its trapezoidal lag averages the command
+of the step with the one before and so lags ours by half a step (our model with its commands
 half a step late agrees with JSBSim to 0.1 %). The actuators' lag coefficients are computed from
 the time step when the aircraft loads, so :func:`load_exported` sets it before.
 """
@@ -39,39 +37,22 @@ import jsbsim
 import numpy as np
 
 from .. import _checks
-from ..uav import Aircraft, LinearModel, TrimPoint, linearize, modes, trim
-from ..uav.atmosphere import R_EARTH, check_height
+from ..uav import Aircraft, TrimPoint, linearize, modes, trim
+from ..uav.atmosphere import check_height
 from ..uav.dynamics import C_AILERON, C_ELEVATOR, C_THROTTLE, N_CMD, X_P, X_Q
 from ..uav.params import AircraftParams, as_params
-from ..uav.trim import full_state
-from .export import M_PER_FT, THROTTLE_PROPERTY
+from .model import JSBSimModel, load_fdm
 
-#: JSBSim's integrators (``simulation/integrator/...``): 5 is Adams–Bashforth of 4th order
-#: (JSBSim's codes: 0 none, 1 rectangular Euler, 2 trapezoidal, 3–5 Adams–Bashforth 2–4).
-INTEGRATORS = {"simulation/integrator/rate/rotational": 5,
-               "simulation/integrator/rate/translational": 5,
-               "simulation/integrator/position/rotational": 5,
-               "simulation/integrator/position/translational": 5}
-#: JSBSim's linearisation states, in its order, and where each sits in our
-#: ``z = [V, α, β, p, q, r, φ, θ, ψ, h]`` (:data:`aimc.uav.trim.Z_NAMES`).
-_Z_FROM_JSBSIM = {"Vt": 0, "Alpha": 1, "Beta": 2, "P": 3, "Q": 4, "R": 5, "Phi": 6, "Theta": 7,
-                  "Psi": 8, "Alt": 9}
-#: JSBSim's inputs and where each sits in ours, ``[δe, δa, δr, δT]``.
-_U_FROM_JSBSIM = {"DeCmd": 0, "DaCmd": 1, "DrCmd": 2, "ThtlCmd": 3}
 #: The targets of the comparison: relative difference of trim values and of (ωn, ζ) and the
 #: roll time constant, absolute difference of the spiral eigenvalue (1/s), rms difference of
 #: a doublet's signal as a fraction of its rms.
 TOLERANCES = {"trim": 0.02, "modes": 0.03, "spiral": 0.01, "doublet": 0.05}
 
 
-def geometric_height(h: float) -> float:
-    """The geometric height (m) whose geopotential height is ``h`` (m): r0 h/(r0 − h)."""
-    return R_EARTH * h / (R_EARTH - h)
-
-
 def load_exported(directory, name: str = "uav200", dt: float = 0.01) -> jsbsim.FGFDMExec:
     """The exported aircraft ``directory/aircraft/NAME`` in a new JSBSim executive with time
-    step ``dt`` (s) and the integrators of :data:`INTEGRATORS`, its messages silenced.
+    step ``dt`` (s) and the integrators of :data:`~aimc.jsbsim.model.INTEGRATORS`, its
+    messages silenced (:func:`~aimc.jsbsim.model.load_fdm`).
 
     Raises
     ------
@@ -86,34 +67,7 @@ def load_exported(directory, name: str = "uav200", dt: float = 0.01) -> jsbsim.F
     if not path.is_file():
         raise ValueError(f"directory {str(directory)!r} holds no aircraft {name!r} (no {path}); "
                          f"write it with export_jsbsim")
-    fdm = jsbsim.FGFDMExec(str(directory))
-    fdm.set_debug_level(0)
-    fdm.set_dt(dt)  # before loading: the actuators compute their lag's coefficients from it
-    if not fdm.load_model(name):
-        raise ValueError(f"JSBSim cannot load the aircraft {str(path)!r}")
-    for prop, value in INTEGRATORS.items():
-        fdm[prop] = value
-    return fdm
-
-
-def _initial(fdm: jsbsim.FGFDMExec, airspeed: float, gamma: float, altitude: float) -> None:
-    """Initial conditions of a wings-level flight heading north, then ``run_ic``."""
-    fdm["ic/h-sl-ft"] = geometric_height(altitude) / M_PER_FT
-    fdm["ic/vt-fps"] = airspeed / M_PER_FT
-    fdm["ic/gamma-deg"] = math.degrees(gamma)
-    fdm["ic/beta-deg"] = 0.0
-    fdm["ic/phi-deg"] = 0.0
-    fdm["ic/psi-true-deg"] = 0.0
-    fdm["ic/lat-geod-deg"] = 0.0
-    fdm["ic/long-gc-deg"] = 0.0
-    for rate in ("p", "q", "r"):
-        fdm[f"ic/{rate}-rad_sec"] = 0.0
-    for cmd in ("elevator", "aileron", "rudder", "throttle", "pitch-trim", "steer"):
-        fdm[f"fcs/{cmd}-cmd-norm"] = 0.0
-    for side in ("left", "right"):
-        fdm[f"fcs/{side}-brake-cmd-norm"] = 0.0
-    if not fdm.run_ic():
-        raise ValueError("JSBSim's run_ic failed")
+    return load_fdm(directory, name, dt)
 
 
 def _condition(airspeed, gamma, altitude) -> tuple[float, float, float]:
@@ -121,75 +75,6 @@ def _condition(airspeed, gamma, altitude) -> tuple[float, float, float]:
     gamma = _checks.in_range("gamma", gamma, -math.pi / 4, math.pi / 4)
     h = check_height("altitude", altitude)
     return V, gamma, h
-
-
-def trim_jsbsim(fdm: jsbsim.FGFDMExec, params: AircraftParams, airspeed: float,
-                gamma: float = 0.0, altitude: float = 0.0) -> TrimPoint:
-    """Trim the exported aircraft loaded in ``fdm`` (:func:`load_exported`) with JSBSim's full
-    trim at ``airspeed`` (m/s), flight-path angle ``gamma`` (rad) and ``altitude`` (m, ours:
-    geopotential) in still air, heading north.
-
-    The result is a :class:`~aimc.uav.TrimPoint` of JSBSim's solution: α and θ
-    (``aero/alpha-rad``, ``attitude/theta-rad``), the elevator ``fcs/elevator-pos-rad`` and the
-    throttle ``aimc/throttle``; ``residual`` is the largest of JSBSim's remaining
-    accelerations |u̇|, |ẇ| (m/s²) and |q̇| (rad/s²). ``fdm`` is left at the trim.
-
-    Raises
-    ------
-    ValueError
-        For a condition outside its range, or if JSBSim's trim fails there (naming the
-        condition).
-    """
-    params = as_params(params)
-    V, gamma, h = _condition(airspeed, gamma, altitude)
-    _initial(fdm, V, gamma, h)
-    try:
-        fdm.do_trim(1)
-    except jsbsim.TrimFailureError:
-        raise ValueError(f"JSBSim's trim fails at {V:g} m/s, γ = {math.degrees(gamma):.2f}°, "
-                         f"altitude {h:g} m") from None
-    alpha = fdm["aero/alpha-rad"]
-    theta = fdm["attitude/theta-rad"]
-    elevator = fdm["fcs/elevator-pos-rad"]
-    throttle = fdm[THROTTLE_PROPERTY]
-    residual = max(abs(fdm["accelerations/udot-ft_sec2"]) * M_PER_FT,
-                   abs(fdm["accelerations/wdot-ft_sec2"]) * M_PER_FT,
-                   abs(fdm["accelerations/qdot-rad_sec2"]))
-    z = np.array([V, alpha, 0.0, 0.0, 0.0, 0.0, 0.0, theta, 0.0, h])
-    ctrl = np.array([elevator, 0.0, 0.0, throttle])
-    return TrimPoint(V, gamma, h, float(alpha), float(theta), float(elevator), float(throttle),
-                     z, ctrl, full_state(z, ctrl), float(residual))
-
-
-def linearize_jsbsim(fdm: jsbsim.FGFDMExec, point: TrimPoint,
-                     params: AircraftParams) -> LinearModel:
-    """``jsbsim.FGLinearization`` of ``fdm`` at its trim (:func:`trim_jsbsim`, ``point``) as a
-    :class:`~aimc.uav.LinearModel` in our variables ``[V, α, β, p, q, r, φ, θ, ψ, h]`` (m/s,
-    rad, rad/s, m) and inputs ``[δe, δa, δr, δT]`` (rad, throttle 0–1).
-
-    JSBSim's state also holds latitude and longitude, which are left out (nothing depends on
-    them on the exported planet); its inputs are the normalised commands, which are scaled by
-    the surfaces' limits. The units change B, not the eigenvalues of A.
-    """
-    params = as_params(params)
-    lin = jsbsim.FGLinearization(fdm)
-    A_j, B_j = np.asarray(lin.system_matrix), np.asarray(lin.input_matrix)
-    xi = [list(lin.x_names).index(n) for n in _Z_FROM_JSBSIM]
-    ui = [list(lin.u_names).index(n) for n in _U_FROM_JSBSIM]
-    zi = list(_Z_FROM_JSBSIM.values())
-    ci = list(_U_FROM_JSBSIM.values())
-    scale = np.ones(10)  # JSBSim's unit of each z, in ours
-    scale[0] = scale[9] = M_PER_FT
-    A = np.zeros((10, 10))
-    B = np.zeros((10, 4))
-    A[np.ix_(zi, zi)] = A_j[np.ix_(xi, xi)]
-    B[np.ix_(zi, ci)] = B_j[np.ix_(xi, ui)]
-    A = scale[:, None] * A / scale[None, :]
-    s = params["surfaces"]
-    per_input = np.array([math.radians(s[f"{k}_limit_deg"]) for k in
-                          ("elevator", "aileron", "rudder")] + [1.0])
-    B = scale[:, None] * B / per_input[None, :]
-    return LinearModel(point, A, B)
 
 
 @dataclass(frozen=True)
@@ -295,9 +180,10 @@ def doublets(params: AircraftParams, directory, airspeed: float, gamma: float = 
     t = np.arange(n + 1) * dt
     command = doublet_command(t[:-1], amp)
     result = {}
+    model = JSBSimModel(directory, params=params)
     for surface, signals in (("elevator", ("q", "alpha")), ("aileron", ("p", "phi"))):
         fdm = load_exported(directory, name, dt)
-        trim_jsbsim(fdm, params, V, gamma, h)
+        model.trim(V, gamma, h, fdm=fdm)
         ours = _fly_ours(params, point, surface, command, dt)
         theirs = _fly_jsbsim(fdm, params, surface, command)
         ours = {k: ours[k] - ours[k][0] for k in signals}
@@ -333,10 +219,10 @@ def compare(params: AircraftParams, directory, airspeed: float, gamma: float = 0
     params = as_params(params)
     V, gamma, h = _condition(airspeed, gamma, altitude)
     ours_pt = trim(params, V, gamma, h)
-    fdm = load_exported(directory, name, dt)
-    theirs_pt = trim_jsbsim(fdm, params, V, gamma, h)
+    model = JSBSimModel(directory, params=params)
+    theirs_pt = model.trim(V, gamma, h)
     ours_m = modes(linearize(ours_pt, params))
-    theirs_m = modes(linearize_jsbsim(fdm, theirs_pt, params))
+    theirs_m = modes(model.linearize(theirs_pt))
     rows = []
 
     def row(quantity, a, b, kind, diff=None):
