@@ -72,7 +72,7 @@ from ..uav.params import N_PARAMS
 from ..uav.pitch_gain import pitch_rate_gain
 from ..uav.sensors import N_SIGNALS, S_PHI, S_PSI, S_VD, S_VN, Sensors, true_signals
 from ..uav.wind import DT_RANGE, KT, Wind, member_seeds
-from .model import EARTH_EQUATOR, EARTH_MERIDIAN, FT, quiet
+from .model import FT, quiet
 
 #: JSBSim's MIL-F-8785C probability-of-exceedance curve of each turbulence level.
 SEVERITY = {"none": 0, "light": 3, "moderate": 4, "severe": 6}
@@ -133,6 +133,7 @@ class JSBSimFleet:
         self._last = np.zeros((3, self.batch))
         self.X = np.zeros((self.batch, N_STATE))
         self._R = np.zeros((self.batch, 3, 3))
+        self._radii = model.radii
         self._throttle_property = ("aimc/throttle" if model.has_property("aimc/throttle")
                                    else "fcs/throttle-pos-norm")
         self._air = np.zeros((self.batch, 4))  # airspeed, u, v, w relative to the air (m/s)
@@ -169,8 +170,8 @@ class JSBSimFleet:
             fdm["simulation/randomseed"] = int(self._wind_seeds[k] % (2**31 - 1))
             for axis, w in zip(("north", "east", "down"), mean[k], strict=True):
                 fdm[f"ic/vw-{axis}-fps"] = w / FT
-            fdm["ic/lat-geod-rad"] = X[k, X_PN] / EARTH_MERIDIAN
-            fdm["ic/long-gc-rad"] = X[k, X_PE] / EARTH_EQUATOR
+            fdm["ic/lat-geod-rad"] = X[k, X_PN] / self._radii[0]
+            fdm["ic/long-gc-rad"] = X[k, X_PE] / self._radii[1]
             fdm["ic/terrain-elevation-ft"] = 0.0
             fdm["ic/h-agl-ft"] = -X[k, X_PD] / FT
             fdm["ic/vt-fps"] = va / FT
@@ -281,8 +282,8 @@ class JSBSimFleet:
         for k, fdm in enumerate(self._fdms):
             (u, v, w, phi, theta, psi, p, q, r, lat, lon, agl, vt, ua, va, wa, wn, we,
              wd) = [fdm[name] for name in _READ]
-            X[k, X_PN] = lat * EARTH_MERIDIAN
-            X[k, X_PE] = lon * EARTH_EQUATOR
+            X[k, X_PN] = lat * self._radii[0]
+            X[k, X_PE] = lon * self._radii[1]
             X[k, X_PD] = -agl * FT
             X[k, X_U], X[k, X_V], X[k, X_W] = u * FT, v * FT, w * FT
             X[k, X_P], X[k, X_Q], X[k, X_R] = p, q, r

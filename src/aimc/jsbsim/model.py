@@ -237,6 +237,7 @@ class JSBSimModel:
         self._outdir = tempfile.TemporaryDirectory(prefix="aimc-jsbsim-")
         self._fdm = self.new_fdm(PROBE_DT)
         self.xml_path = self.root / "aircraft" / self.model / f"{self.model}.xml"
+        self.radii = planet_radii(self.xml_path)
         self.surfaces = {name: self._sweep(name) for name in SURFACES}
         self.steer_limit = self._steer_limit()
         self.elevator_tau = self._step_time("elevator")
@@ -263,8 +264,8 @@ class JSBSimModel:
                       heading: float = 0.0, north: float = 0.0, east: float = 0.0) -> None:
         """The initial condition of a wings-level glide (m/s, rad, m, rad; position in m from
         the aim point at latitude and longitude 0), engines running, then ``run_ic``."""
-        fdm["ic/lat-geod-rad"] = north / EARTH_MERIDIAN
-        fdm["ic/long-gc-rad"] = east / EARTH_EQUATOR
+        fdm["ic/lat-geod-rad"] = north / self.radii[0]
+        fdm["ic/long-gc-rad"] = east / self.radii[1]
         fdm["ic/terrain-elevation-ft"] = 0.0
         fdm["ic/h-sl-ft"] = geometric_height(altitude) / FT
         fdm["ic/vt-fps"] = airspeed / FT
@@ -531,10 +532,26 @@ class JSBSimModel:
         return out
 
 
-#: Radii (m) that turn JSBSim's latitude and longitude near (0, 0) into north and east: the
-#: WGS84 meridian radius of curvature at the equator, a(1 − e²), and the equatorial radius.
-EARTH_EQUATOR = 6378137.0
-EARTH_MERIDIAN = EARTH_EQUATOR * (1.0 - 0.00669437999014)
+#: JSBSim's default planet, the WGS84 ellipsoid: semi-major and semi-minor axes (m).
+WGS84_AXES = (6378137.0, 6356752.314245)
+
+
+def planet_radii(xml_path) -> tuple[float, float]:
+    """The radii (m) that turn latitude and longitude near (0°, 0°) into north and east
+    distances on the aircraft's planet (its XML's ``<planet>``, else JSBSim's WGS84 earth):
+    the meridian radius of curvature at the equator, b²/a, and the equatorial radius a."""
+    a, b = WGS84_AXES
+    planet = ET.parse(xml_path).getroot().find("planet")
+    if planet is not None:
+        axes = []
+        for key in ("semimajor_axis", "semiminor_axis"):
+            el = planet.find(key)
+            if el is None:
+                break
+            axes.append(float(el.text) * _LENGTH[el.get("unit", "FT").upper()])
+        if len(axes) == 2:
+            a, b = axes
+    return b * b / a, a
 
 
 _MODELS: dict = {}
