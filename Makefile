@@ -26,11 +26,7 @@ test: $(VENV)/.installed-test
 	$(BIN)/ruff check .
 	MPLBACKEND=Agg $(BIN)/python -m pytest
 
-$(VENV)/.installed-bench: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
-	touch $@ $(VENV)/.installed $(VENV)/.installed-test
-
-bench: $(VENV)/.installed-bench
+bench: $(VENV)/.installed-test
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks
 
 lint: $(VENV)/.installed-test

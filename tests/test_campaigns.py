@@ -137,7 +137,17 @@ BAD_SPECS = [
     (lambda s: s["grid"].update(fault=["wings=1@t=0"]), r"\[grid\] fault: .*unknown kind"),
     (lambda s: s["grid"].update(fault=["elevator=0.5@h=30", "elevator=0.50@h=30.0"]),
      r"\[grid\] fault lists 'elevator=0.5@h=30' twice"),
-    (lambda s: s["grid"].update(engine=["jsbsim"]), r"\[grid\] engine must hold aimc"),
+    (lambda s: s["grid"].update(engine=["xplane"]), r"\[grid\] engine must hold aimc, jsbsim"),
+    (lambda s: s["grid"].update(engine=["jsbsim"]), r"\[grid\] fault 'elevator=0.5@h=30' with "
+                                                    r"engine jsbsim: .*sensor faults only"),
+    (lambda s: s["campaign"].update(jsbsim_aircraft="c172x"),
+     r"\[campaign\] jsbsim_aircraft is set but \[grid\] engine has no jsbsim"),
+    (lambda s: (s["grid"].update(engine=["jsbsim"], fault=["none"]),
+                s["campaign"].update(jsbsim_aircraft="no_such_plane")),
+     r"\[campaign\] jsbsim_aircraft: aircraft 'no_such_plane' is neither a directory"),
+    (lambda s: (s["grid"].update(engine=["jsbsim"], fault=["none"]),
+                s["campaign"].update(jsbsim_aircraft=7)),
+     r"\[campaign\] jsbsim_aircraft must be the name of a model shipped with JSBSim"),
     (lambda s: s["grid"].update(wind=[[1, 2]]), r"\[grid\] wind must be a list of NED winds"),
     (lambda s: s["grid"].update(wind=[1, 2, 3]), r"\[grid\] wind must be a list of NED winds"),
     (lambda s: s["grid"].update(wind=[[0, 0, "a"]]), r"\[grid\] wind must be a number in "
@@ -264,6 +274,26 @@ def test_a_chunk_flies_each_landing_as_fly_does_alone():
     assert math.isnan(row["model_gain"])  # not AIMC
     with pytest.raises(ValueError, match=f"a chunk holds 1 to {MAX_CHUNK} landings; got 0"):
         fly_chunk(spec, cell, [])
+
+
+def test_a_jsbsim_cell_flies_as_fly_does_on_jsbsim():
+    # the spec's aircraft exported to JSBSim, our design of it; sensor faults fly there
+    spec = parse_spec({"campaign": {"name": "j", "landings": 2, "seed": 4, "flare": False},
+                       "grid": {"controller": ["aimc"], "engine": ["aimc", "jsbsim"],
+                                "fault": ["altimeter-bias=0.5@t=0"]}})
+    assert [c.engine for c in spec.cells] == ["aimc", "jsbsim"]
+    assert "jsbsim_aircraft" not in spec.identity()
+    cell = spec.cells[1]
+    row = fly_chunk(spec, cell, [1]).to_pylist()[0]
+    seed = int(landing_seeds(4, cell, [1])[0])
+    alone = fly("aimc", seed=seed, design=design_autopilot(), record=False, flare=False,
+                faults=parse_faults("altimeter-bias=0.5@t=0"), engine="jsbsim").metrics[0]
+    assert row["engine"] == "jsbsim" and row["touched_down"]
+    for key, value in alone.items():
+        assert row[key] == value or (math.isnan(value) and math.isnan(row[key])), key
+    named = parse_spec({"campaign": {"name": "j", "landings": 2, "jsbsim_aircraft": "c172x"},
+                        "grid": {"engine": ["jsbsim"]}})
+    assert named.identity()["jsbsim_aircraft"] == "c172x"
 
 
 # -- runs --------------------------------------------------------------------------------------
@@ -574,7 +604,7 @@ def test_a_lost_cluster_stops_the_run_without_recording_false_failures(tmp_path)
     assert 1 <= len(rows(out)) < 24
 
 
-@pytest.mark.parametrize("name", ["campaign.toml", "windward.toml"])
+@pytest.mark.parametrize("name", ["campaign.toml", "windward.toml", "c172x.toml"])
 def test_the_example_specs_load(name):
     spec = load_spec(Path(__file__).resolve().parents[1] / "examples" / name)
     assert spec.cells and spec.landings >= 300

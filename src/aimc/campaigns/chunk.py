@@ -28,11 +28,22 @@ MAX_CHUNK = PARALLEL_BATCH - 1
 _DESIGNS: dict[str, tuple] = {}  # per worker process: aircraft text hash → (params, design)
 
 
-def _design(spec: CampaignSpec):
-    key = hashlib.sha256(spec.aircraft_text.encode()).hexdigest()
+def _design(spec: CampaignSpec, engine: str = "aimc"):
+    """(params, design, aircraft) of the cells of ``engine``: our design of the spec's aircraft,
+    or, for a ``jsbsim_aircraft``, no params and the design on JSBSim's model of it (once per
+    process each)."""
+    jsbsim_model = spec.jsbsim_aircraft if engine == "jsbsim" else None
+    key = (hashlib.sha256(spec.aircraft_text.encode()).hexdigest(), jsbsim_model)
     if key not in _DESIGNS:
-        params = spec.params()
-        _DESIGNS[key] = (params, design_autopilot(params))
+        if jsbsim_model is None:
+            params = spec.params()
+            _DESIGNS[key] = (params, design_autopilot(params), None)
+        else:
+            from ..jsbsim import open_model
+
+            model = open_model(jsbsim_model)
+            _DESIGNS[key] = (None, design_autopilot(model, track=model.default_track()),
+                             jsbsim_model)
     return _DESIGNS[key]
 
 
@@ -48,10 +59,10 @@ def fly_chunk(spec: CampaignSpec, cell: Cell, landings) -> pa.Table:
         winds = sampled_winds(spec.sample, seeds)
     else:
         winds = np.tile(np.asarray(cell.wind, dtype=float), (n, 1))
-    params, design = _design(spec)
+    params, design, aircraft = _design(spec, cell.engine)
     result = fly(cell.controller, winds, cell.turbulence, seed=seeds, batch=n, params=params,
                  design=design, record=False, flare=spec.flare,
-                 faults=parse_faults(cell.fault))
+                 faults=parse_faults(cell.fault), engine=cell.engine, aircraft=aircraft)
     columns = {"cell": [cell.label] * n, "controller": [cell.controller] * n,
                "wind": [cell.wind_text] * n, "turbulence": [cell.turbulence] * n,
                "fault": [cell.fault] * n, "engine": [cell.engine] * n,

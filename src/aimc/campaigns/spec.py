@@ -8,6 +8,8 @@
     seed = 1
     aircraft = "uav200"        # the shipped file, or a path to an aircraft TOML
     flare = true
+    # jsbsim_aircraft = "c172x"  # optional: what the jsbsim engine flies (default: the export
+    #                            # of `aircraft`)
 
     [grid]                     # cells = the Cartesian product of these lists
     controller = ["imc", "aimc", "pid"]
@@ -17,11 +19,17 @@
 
 ``[campaign]``: ``name`` and ``landings`` (per cell, 1 to 10⁹) are required; ``seed`` (0 to
 2⁶³ − 1, default 0), ``aircraft`` (default ``"uav200"``, the shipped file; a path is taken
-relative to the spec's folder) and ``flare`` (default true) are optional. ``[grid]``: lists of
+relative to the spec's folder), ``flare`` (default true) and ``jsbsim_aircraft`` are optional:
+the last names what cells of the ``jsbsim`` engine fly — a model shipped with JSBSim or the
+directory of an exported aircraft (relative to the spec's folder), designed on JSBSim's own
+trim and linearisation and flown on its default track; without it they fly the export of
+``aircraft`` with ``aircraft``'s design, so that the two engines fly the same aircraft and
+autopilot. ``[grid]``: lists of
 ``controller`` (``imc``, ``aimc``, ``pid``; default ``["aimc"]``), ``wind`` (NED m/s; default
 calm), ``turbulence`` (``none``, ``light``, ``moderate``, ``severe``; default ``["none"]``),
 ``fault`` (the ``aimc landing --fault`` grammar, ``+`` joining several, ``none``; default
-``["none"]``) and ``engine`` (``aimc``, the only one so far; default ``["aimc"]``). The cells
+``["none"]``) and ``engine`` (``aimc``, our flight model, or ``jsbsim``; default ``["aimc"]``;
+the JSBSim engine flies sensor faults only). The cells
 are the product in that key order. ``[sample]`` draws each landing's mean wind instead of
 listing it (then ``[grid] wind`` must be absent): the speed from a Weibull distribution of
 ``wind_scale`` (m/s, required) and ``wind_shape`` (default 2, the Rayleigh case usual for surface
@@ -47,17 +55,17 @@ from pathlib import Path
 from ..autoland.autopilot import INNER
 from ..autoland.landing import initial_state
 from ..autoland.track import StandardTrack
-from ..uav.faults import number_text, parse_faults
+from ..uav.faults import SensorFault, number_text, parse_faults
 from ..uav.params import DEFAULT_FILE, AircraftParams, parse_params
 from ..uav.wind import W20
 
 #: The flight-dynamics engines a cell may name.
-ENGINES = ("aimc",)
+ENGINES = ("aimc", "jsbsim")
 #: The most landings a cell may ask for.
 MAX_LANDINGS = 10**9
 SHIPPED = "uav200"
 
-_CAMPAIGN_KEYS = ("name", "landings", "seed", "aircraft", "flare")
+_CAMPAIGN_KEYS = ("name", "landings", "seed", "aircraft", "flare", "jsbsim_aircraft")
 _GRID_KEYS = ("controller", "wind", "turbulence", "fault", "engine")
 _SAMPLE_KEYS = ("wind_scale", "wind_shape", "wind_max")
 
@@ -127,6 +135,7 @@ class CampaignSpec:
     flare: bool
     cells: tuple[Cell, ...]
     sample: WindSample | None = None
+    jsbsim_aircraft: str | None = None
 
     def params(self) -> AircraftParams:
         """The aircraft's parameters."""
@@ -139,15 +148,19 @@ class CampaignSpec:
         sample = None if self.sample is None else {
             "wind_scale": self.sample.scale, "wind_shape": self.sample.shape,
             "wind_max": self.sample.maximum}
-        return {"name": self.name, "seed": self.seed, "flare": self.flare,
-                "aircraft_sha256": hashlib.sha256(self.aircraft_text.encode()).hexdigest(),
-                "cells": [c.label for c in self.cells], "sample": sample}
+        out = {"name": self.name, "seed": self.seed, "flare": self.flare,
+               "aircraft_sha256": hashlib.sha256(self.aircraft_text.encode()).hexdigest(),
+               "cells": [c.label for c in self.cells], "sample": sample}
+        if self.jsbsim_aircraft is not None:  # absent otherwise: earlier campaigns stay equal
+            out["jsbsim_aircraft"] = self.jsbsim_aircraft
+        return out
 
     def to_json(self) -> dict:
         """The spec as the campaign directory keeps it (``campaign.json``)."""
         return {"name": self.name, "landings": self.landings, "seed": self.seed,
-                "aircraft": self.aircraft, "flare": self.flare,
-                "identity": self.identity(), "cells": [c.as_dict() for c in self.cells]}
+                "aircraft": self.aircraft, "jsbsim_aircraft": self.jsbsim_aircraft,
+                "flare": self.flare, "identity": self.identity(),
+                "cells": [c.as_dict() for c in self.cells]}
 
 
 def load_spec(path) -> CampaignSpec:
@@ -219,6 +232,17 @@ def parse_spec(raw: dict, source: str = "<spec>", folder=".") -> CampaignSpec:
         if e not in ENGINES:
             raise ValueError(f"{source}: [grid] engine must hold {', '.join(ENGINES)} (the "
                              f"engines aimc has); got {e!r}")
+    jsbsim_aircraft = _jsbsim_aircraft(camp.get("jsbsim_aircraft"), Path(folder), source)
+    if "jsbsim" in engines:
+        for f in faults:
+            airframe = [x.spec for x in parse_faults(f) if not isinstance(x, SensorFault)]
+            if airframe:
+                raise ValueError(f"{source}: [grid] fault {f!r} with engine jsbsim: the JSBSim "
+                                 f"engine flies sensor faults only; {', '.join(airframe)} "
+                                 f"change our flight model's parameters")
+    elif jsbsim_aircraft is not None:
+        raise ValueError(f"{source}: [campaign] jsbsim_aircraft is set but [grid] engine has "
+                         f"no jsbsim")
     if sample is not None:
         if "wind" in grid:
             raise ValueError(f"{source}: [grid] wind and [sample] both set the mean wind; keep "
@@ -227,15 +251,38 @@ def parse_spec(raw: dict, source: str = "<spec>", folder=".") -> CampaignSpec:
         winds = [None]
         extremes = [(sample.maximum, 0.0, 0.0), (-sample.maximum, 0.0, 0.0),
                     (0.0, sample.maximum, 0.0)]
-        _trimmable(params, extremes, "[sample] wind_max", source)
+        if jsbsim_aircraft is None or "aimc" in engines:
+            _trimmable(params, extremes, "[sample] wind_max", source)
     else:
         winds = [_wind(w, source) for w in _values(grid, "wind", [[0.0, 0.0, 0.0]], source)]
         _unique(winds, "wind", source)
-        _trimmable(params, winds, "[grid] wind", source)
+        if jsbsim_aircraft is None or "aimc" in engines:  # a JSBSim model trims when it flies
+            _trimmable(params, winds, "[grid] wind", source)
     cells = tuple(Cell(c, w, t, f, e) for c, w, t, f, e in
                   itertools.product(controllers, winds, turbulences, faults, engines))
     return CampaignSpec(name=name, landings=landings, seed=seed, aircraft=aircraft,
-                        aircraft_text=text, flare=flare, cells=cells, sample=sample)
+                        aircraft_text=text, flare=flare, cells=cells, sample=sample,
+                        jsbsim_aircraft=jsbsim_aircraft)
+
+
+def _jsbsim_aircraft(value, folder: Path, source: str) -> str | None:
+    """``[campaign] jsbsim_aircraft``: a JSBSim model name or an exported directory (as an
+    absolute path), checked with :func:`aimc.jsbsim.locate`."""
+    if value is None:
+        return None
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"{source}: [campaign] jsbsim_aircraft must be the name of a model "
+                         f"shipped with JSBSim or the directory of an exported aircraft; got "
+                         f"{value!r}")
+    from ..jsbsim.model import locate
+
+    path = Path(value) if Path(value).is_absolute() else folder / value
+    target = str(path.resolve()) if path.is_dir() else value
+    try:
+        locate(target)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{source}: [campaign] jsbsim_aircraft: {exc}") from None
+    return target
 
 
 def _only(table: dict, keys: tuple, prefix: str, source: str) -> None:

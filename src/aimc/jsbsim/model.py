@@ -131,18 +131,21 @@ def load_fdm(root, model: str, dt: float = PROBE_DT, output_path=None):
 
 @contextlib.contextmanager
 def quiet():
-    """Silence JSBSim's own messages (it prints to the process's standard output: a reopened
-    log file at each ``run_ic``, a failed trim), so that ``aimc landing --json`` prints JSON
-    only."""
+    """Silence JSBSim's own messages (it prints to the process's standard output and error: a
+    log file it cannot reopen at each ``run_ic``, a failed trim), so that ``aimc landing
+    --json`` prints JSON only; its failures still reach Python as exceptions."""
     sys.stdout.flush()
-    saved = os.dup(1)
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
     try:
         with open(os.devnull, "w") as null:
             os.dup2(null.fileno(), 1)
+            os.dup2(null.fileno(), 2)
             yield
     finally:
-        os.dup2(saved, 1)
-        os.close(saved)
+        for fd, copy in zip((1, 2), saved, strict=True):
+            os.dup2(copy, fd)
+            os.close(copy)
 
 
 @dataclass(frozen=True)
