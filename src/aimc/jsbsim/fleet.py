@@ -129,6 +129,9 @@ class JSBSimFleet:
         self._maps = [model.surfaces[s] for s in ("elevator", "aileron", "rudder")]
         self._points = np.asarray(model.airframe.points)
         self._P_own = None if model.params is None else model.params.vector()
+        self._command_names = [m.command for m in self._maps] + [
+            "fcs/throttle-cmd-norm", "fcs/left-brake-cmd-norm", "fcs/steer-cmd-norm"]
+        self._held = None  # the last commands and their JSBSim values
         self._direction = np.zeros((3, self.batch))  # last move of each surface command
         self._last = np.zeros((3, self.batch))
         self.X = np.zeros((self.batch, N_STATE))
@@ -204,6 +207,7 @@ class JSBSimFleet:
         self.time = 0.0
         self._last[:] = X[:, [X_ELEVATOR, X_AILERON, X_RUDDER]].T
         self._direction[:] = 0.0
+        self._held = None
         self.faults.reset()
         self.sensors.reset()
         self._read()
@@ -240,20 +244,20 @@ class JSBSimFleet:
             k, j = (int(i) for i in np.argwhere(~np.isfinite(C))[0])
             raise ValueError(f"commands must be finite; batch member {k}, column {j} is "
                              f"{C[k, j]}")
-        norms = [m.to_norm(self._backlash_inverse(i, m, C[:, col])) for i, (m, col) in
-                 enumerate(zip(self._maps, (C_ELEVATOR, C_AILERON, C_RUDDER), strict=True))]
-        throttle = np.clip(C[:, C_THROTTLE], 0.0, 1.0)
-        brake = np.clip(C[:, C_BRAKE], 0.0, 1.0)
-        steer = np.clip(C[:, C_NOSE_STEER] / self.model.steer_limit, -1.0, 1.0)
-        cmds = [m.command for m in self._maps]
-        for k, fdm in enumerate(self._fdms):
-            fdm[cmds[0]] = float(norms[0][k])
-            fdm[cmds[1]] = float(norms[1][k])
-            fdm[cmds[2]] = float(norms[2][k])
-            fdm["fcs/throttle-cmd-norm"] = float(throttle[k])
-            fdm["fcs/left-brake-cmd-norm"] = float(brake[k])
-            fdm["fcs/right-brake-cmd-norm"] = float(brake[k])
-            fdm["fcs/steer-cmd-norm"] = float(steer[k])
+        if self._held is None or not np.array_equal(C, self._held[0]):
+            # mapped once per new command: the autopilot holds its commands over the steps of
+            # a control period (and the backlash inverse sees no move while they are held)
+            norms = [m.to_norm(self._backlash_inverse(i, m, C[:, col])) for i, (m, col) in
+                     enumerate(zip(self._maps, (C_ELEVATOR, C_AILERON, C_RUDDER), strict=True))]
+            values = np.column_stack(
+                [*norms, np.clip(C[:, C_THROTTLE], 0.0, 1.0), np.clip(C[:, C_BRAKE], 0.0, 1.0),
+                 np.clip(C[:, C_NOSE_STEER] / self.model.steer_limit, -1.0, 1.0)]).tolist()
+            self._held = (C.copy(), values)
+        names = self._command_names
+        for fdm, row in zip(self._fdms, self._held[1], strict=True):
+            for name, value in zip(names, row, strict=True):
+                fdm[name] = value
+            fdm["fcs/right-brake-cmd-norm"] = row[4]
             fdm.run()
         self.time += self.dt
         self._read()
