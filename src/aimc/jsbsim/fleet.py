@@ -64,6 +64,7 @@ from ..uav.dynamics import (
     X_V,
     X_W,
     dcm,
+    euler_to_quaternion,
     quaternion_to_euler,
     rotation_matrices,
 )
@@ -171,8 +172,6 @@ class JSBSimFleet:
             gamma = -math.asin(max(-1.0, min(1.0, v_air[2] / va)))
             phi, _, psi = quaternion_to_euler(X[k, X_Q0: X_Q3 + 1])
             fdm["simulation/randomseed"] = int(self._wind_seeds[k] % (2**31 - 1))
-            for axis, w in zip(("north", "east", "down"), mean[k], strict=True):
-                fdm[f"ic/vw-{axis}-fps"] = w / FT
             fdm["ic/lat-geod-rad"] = X[k, X_PN] / self._radii[0]
             fdm["ic/long-gc-rad"] = X[k, X_PE] / self._radii[1]
             fdm["ic/terrain-elevation-ft"] = 0.0
@@ -196,8 +195,12 @@ class JSBSimFleet:
                 raise ValueError(f"state: JSBSim cannot trim {self.model.model} at member "
                                  f"{k}'s start ({va:.4g} m/s through the air, height "
                                  f"{-X[k, X_PD]:.4g} m)") from None
-            # the trim's controls become the commands; then the wind and the turbulence
+            # the trim's controls become the commands; the trimmed air-relative state starts
+            # again moving with the wind (JSBSim trims in still air, and its initial
+            # condition's wind does not hold): the ground-relative body velocity is the
+            # trimmed one plus the wind, in body axes
             self._fold_trim(fdm)
+            self._move_with_the_wind(fdm, mean[k])
             for axis, w in zip(("north", "east", "down"), mean[k], strict=True):
                 fdm[f"atmosphere/wind-{axis}-fps"] = w / FT
             fdm["atmosphere/turb-type"] = 3 if turb != "none" else 0
@@ -212,6 +215,26 @@ class JSBSimFleet:
         self.sensors.reset()
         self._read()
         self.faults.check(0.0, self.height, self._P_dummy)
+
+    @staticmethod
+    def _move_with_the_wind(fdm, wind: np.ndarray) -> None:
+        """Re-initialise ``fdm`` at its trimmed attitude, position and air-relative velocity,
+        with the ground-relative velocity that the mean ``wind`` (NED m/s) adds."""
+        if not np.any(wind):
+            return
+        phi, theta, psi = (fdm[f"attitude/{a}-rad"] for a in ("phi", "theta", "psi"))
+        lat, lon, agl = (fdm[p] for p in ("position/lat-geod-rad", "position/long-gc-rad",
+                                          "position/h-agl-ft"))
+        uvw = np.array([fdm[f"velocities/{c}-fps"] for c in "uvw"])
+        R = np.reshape(dcm(*euler_to_quaternion(phi, theta, psi)), (3, 3))
+        ground = R.T @ (R @ uvw + np.asarray(wind) / FT)
+        fdm["ic/lat-geod-rad"], fdm["ic/long-gc-rad"], fdm["ic/h-agl-ft"] = lat, lon, agl
+        fdm["ic/phi-rad"], fdm["ic/theta-rad"], fdm["ic/psi-true-rad"] = phi, theta, psi
+        fdm["ic/u-fps"], fdm["ic/v-fps"], fdm["ic/w-fps"] = (float(x) for x in ground)
+        for rate in ("p", "q", "r"):
+            fdm[f"ic/{rate}-rad_sec"] = 0.0
+        with quiet():
+            fdm.run_ic()
 
     def _fold_trim(self, fdm) -> None:
         """Move the trim's pitch, roll and yaw trim commands into the primary commands (which
@@ -247,7 +270,8 @@ class JSBSimFleet:
         if self._held is None or not np.array_equal(C, self._held[0]):
             # mapped once per new command: the autopilot holds its commands over the steps of
             # a control period (and the backlash inverse sees no move while they are held)
-            norms = [m.to_norm(self._backlash_inverse(i, m, C[:, col])) for i, (m, col) in
+            norms = [m.to_norm(self._backlash_inverse(i, m, np.clip(C[:, col], m.lo, m.hi)),
+                               within_stops=False) for i, (m, col) in
                      enumerate(zip(self._maps, (C_ELEVATOR, C_AILERON, C_RUDDER), strict=True))]
             values = np.column_stack(
                 [*norms, np.clip(C[:, C_THROTTLE], 0.0, 1.0), np.clip(C[:, C_BRAKE], 0.0, 1.0),
@@ -268,7 +292,9 @@ class JSBSimFleet:
         self.faults.check(self.time, self.height, self._P_dummy)
 
     def _backlash_inverse(self, i: int, surface, deflection: np.ndarray) -> np.ndarray:
-        """The command of surface i that puts its hysteresis's output at ``deflection``."""
+        """The command of surface i that puts its hysteresis's output at ``deflection`` (within
+        the stops): half the width beyond it in the direction it last moved, which may lie
+        past a stop (the actuator's clip then holds the surface on it)."""
         if surface.hysteresis == 0.0:
             return deflection
         moved = deflection - self._last[i]

@@ -165,9 +165,14 @@ class SurfaceMap:
     hi: float
     hysteresis: float = 0.0
 
-    def to_norm(self, deflection) -> np.ndarray:
-        """The normalised command (−1 to 1) of a deflection (rad), clipped to the stops."""
-        d = np.clip(np.asarray(deflection, dtype=float), self.lo, self.hi) - self.bias
+    def to_norm(self, deflection, within_stops: bool = True) -> np.ndarray:
+        """The normalised command (−1 to 1) of a deflection (rad), clipped to the stops first
+        (``within_stops``; False for a command past a stop, such as the backlash inverse's
+        half width beyond it)."""
+        d = np.asarray(deflection, dtype=float)
+        if within_stops:
+            d = np.clip(d, self.lo, self.hi)
+        d = d - self.bias
         return np.clip(np.where(d >= 0.0, d / self.slope_hi, d / self.slope_lo), -1.0, 1.0)
 
     def slope_at(self, deflection: float) -> float:
@@ -416,28 +421,32 @@ class JSBSimModel:
             reads.append(fdm[position])
         fdm[command] = 0.0
         reads = np.array(reads)
-        mean, rising = {}, {}
-        previous = 0.0
+        hi, lo = float(reads.max()), float(reads.min())  # the stops
+        readings = {}  # level -> {moving up: deflection}
+        previous = None
         for x, r in zip(path, reads, strict=True):
-            mean.setdefault(round(float(x), 6), []).append(r)
-            if x != previous:
-                rising.setdefault(round(float(x), 6), {})[bool(x > previous)] = r
+            key = round(float(x), 6)
+            up = True if previous is None or x == previous else bool(x > previous)
+            readings.setdefault(key, {})[up] = r
             previous = x
-        xs = np.array(sorted(mean))
-        ys = np.array([np.mean(mean[x]) for x in xs])
+        xs = np.array(sorted(readings))
+        ys = np.array([np.mean(list(readings[x].values())) for x in xs])
         bias = float(ys[xs == 0.0][0])
-        hi, lo = float(ys.max()), float(ys.min())
         if not (lo < bias < hi):
             raise ValueError(f"{self.model}: the {name} does not move with {command} "
                              f"(deflections {lo:.4g} to {hi:.4g} rad)")
-        # slopes from the unclipped points of each side (within 99.5 % of the stop)
-        up = (xs > 0) & (ys < bias + 0.995 * (hi - bias))
-        down = (xs < 0) & (ys > bias + 0.995 * (lo - bias))
+        # slopes from the levels whose readings both ways are off the stops
+        margin = 1e-6 * (hi - lo)
+        free = np.array([all(lo + margin < r < hi - margin for r in readings[x].values())
+                         for x in xs])
+        up, down = free & (xs > 0), free & (xs < 0)
+        if not (up.any() and down.any()):
+            raise ValueError(f"{self.model}: the {name} sits on a stop at every level of "
+                             f"{command} but 0")
         slope_hi = float(np.sum((ys[up] - bias) * xs[up]) / np.sum(xs[up] ** 2))
         slope_lo = float(np.sum((ys[down] - bias) * xs[down]) / np.sum(xs[down] ** 2))
-        inside = [round(float(x), 6) for x in xs[up | down]]
-        gaps = [rising[x][False] - rising[x][True] for x in inside
-                if len(rising.get(x, {})) == 2]
+        gaps = [readings[round(float(x), 6)][False] - readings[round(float(x), 6)][True]
+                for x in xs[up | down] if len(readings[round(float(x), 6)]) == 2]
         width = max(0.0, float(np.median(gaps))) if gaps else 0.0
         return SurfaceMap(command, position, bias, slope_lo, slope_hi, lo, hi,
                           width if width > 1e-6 else 0.0)

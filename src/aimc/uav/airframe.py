@@ -54,10 +54,14 @@ class Airframe:
     stall_speed: float
 
     def __post_init__(self):
-        lo, hi = (float(x) for x in self.elevator_limits)
-        if not (lo < 0.0 < hi):
-            raise ValueError(f"elevator_limits must hold a lowest deflection below 0 and a "
-                             f"highest above it (rad); got {self.elevator_limits}")
+        try:
+            lo, hi = (float(x) for x in self.elevator_limits)
+        except (TypeError, ValueError):
+            raise TypeError(f"elevator_limits must be two real numbers (lowest, highest) in "
+                            f"rad; got {self.elevator_limits!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < 0.0 < hi):
+            raise ValueError(f"elevator_limits must hold a finite lowest deflection below 0 and "
+                             f"a finite highest above it (rad); got {self.elevator_limits}")
         object.__setattr__(self, "elevator_limits", (lo, hi))
         for name in ("aileron_limit", "rudder_limit", "steer_limit", "span", "stall_speed"):
             object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
