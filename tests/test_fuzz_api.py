@@ -51,6 +51,9 @@ from aimc.autoland.runway import Runway
 from aimc.campaigns.statistics import wilson_interval
 from aimc.controllers import EstimatorOptions, ModelStructure, SupervisorOptions
 from aimc.experiments.flare_study import rice_touchdown_sink
+from aimc.jsbsim.model import SurfaceMap, geometric_height
+from aimc.uav.airframe import Airframe
+from aimc.uav.atmosphere import R_EARTH
 from aimc.uav.faults import KINDS, check_faults
 
 SPECIAL = [math.nan, math.inf, -math.inf, 1e300, -1e300, 1e-300, -1e-300, 0.0, -0.0, -1.0, 1.0,
@@ -614,3 +617,106 @@ def test_run_campaign_refuses_odd_arguments_before_any_work(data, tmp_path_facto
         assert not (out / "c").exists()
         return
     raise AssertionError(f"{name}={kwargs.get(name, spec)!r} was accepted")
+
+
+# -- the JSBSim engine's pure helpers and the airframe ------------------------------------------
+
+#: A command mapping built by hand, the c172x elevator's: 28° up, 23° down (rad per unit at
+#: JSBSim's 0.01745 rad per degree), a bias of 0.002 rad and stops at ±0.34 rad.
+ELEVATOR_MAP = SurfaceMap("fcs/elevator-cmd-norm", "fcs/elevator-pos-rad", bias=0.002,
+                          slope_lo=28 * 0.01745, slope_hi=23 * 0.01745, lo=-0.34, hi=0.34,
+                          hysteresis=0.05)
+DEFLECTIONS = st.floats(allow_nan=False, allow_infinity=True)
+
+
+@FUZZ
+@given(deflections=st.lists(DEFLECTIONS, min_size=1, max_size=8))
+def test_surface_map_to_norm_is_a_bounded_monotone_command(deflections):
+    x = np.sort(np.array(deflections, dtype=float))
+    norm = ELEVATOR_MAP.to_norm(x)
+    assert norm.shape == x.shape
+    assert np.all(np.isfinite(norm)) and np.all(np.abs(norm) <= 1.0)
+    assert np.all(np.diff(norm) >= 0.0), (x, norm)
+    # beyond a stop, the stop's command (by hand: 0.338/0.40135 and −0.342/0.4886)
+    for d, n in zip(x, norm, strict=True):
+        if d >= 0.34:
+            assert n == pytest.approx(0.338 / (23 * 0.01745), rel=1e-12)
+        elif d <= -0.34:
+            assert n == pytest.approx(-0.342 / (28 * 0.01745), rel=1e-12)
+
+
+@FUZZ
+@given(a=DEFLECTIONS, b=DEFLECTIONS)
+def test_surface_map_to_norm_scalars_keep_their_order(a, b):
+    lo, hi = min(a, b), max(a, b)
+    assert float(ELEVATOR_MAP.to_norm(lo)) <= float(ELEVATOR_MAP.to_norm(hi))
+    assert ELEVATOR_MAP.slope_at(a) in (ELEVATOR_MAP.slope_lo, ELEVATOR_MAP.slope_hi)
+
+
+@FUZZ
+@given(h1=st.floats(-1e4, 1e5), h2=st.floats(-1e4, 1e5))
+def test_geometric_height_is_monotone(h1, h2):
+    lo, hi = min(h1, h2), max(h1, h2)
+    assert geometric_height(lo) <= geometric_height(hi)
+    # above the geopotential height by h²/(r0 − h) (by hand; 2.52 m at 4,000 m)
+    assert geometric_height(hi) - hi == pytest.approx(hi * hi / (R_EARTH - hi), abs=1e-6)
+
+
+def test_geometric_height_by_hand():
+    assert geometric_height(0.0) == 0.0
+    assert geometric_height(4000.0) == pytest.approx(4002.5186, abs=1e-4)
+    assert geometric_height(100.0) - 100.0 == pytest.approx(1.573e-3, rel=1e-3)
+
+
+#: A valid airframe: the c172x's limits, gear and span, rounded.
+AIRFRAME = dict(elevator_limits=(-0.34, 0.34), aileron_limit=0.30, rudder_limit=0.28,
+                steer_limit=0.17, points=[[1.33, -0.11, 1.41], [-0.32, -1.38, 1.37],
+                                          [-0.32, 1.17, 1.37], [-3.62, -0.11, 0.70]],
+                span=10.97, stall_speed=21.0)
+
+
+def _airframe_then(af):
+    """An Airframe just built holds what it was given, as floats, its points read-only."""
+    lo, hi = af.elevator_limits
+    assert lo < 0.0 < hi
+    assert af.points.shape == (4, 3) and not af.points.flags.writeable
+    assert min(af.aileron_limit, af.rudder_limit, af.steer_limit, af.span, af.stall_speed) > 0
+
+
+@FUZZ
+@given(data=st.data())
+def test_airframe_one_argument(data):
+    kwargs, name = fuzz_one(data, AIRFRAME, names=[n for n in AIRFRAME
+                                                   if n != "elevator_limits"])
+    outcome(lambda: Airframe(name="fuzz", **kwargs), {name}, _airframe_then)
+
+
+@FUZZ
+@given(lo=st.floats(allow_infinity=False), hi=st.floats(allow_infinity=False))
+def test_airframe_elevator_limits_of_two_numbers(lo, hi):
+    outcome(lambda: Airframe(name="fuzz", **{**AIRFRAME, "elevator_limits": (lo, hi)}),
+            {"elevator_limits"}, _airframe_then)
+
+
+_AIRFRAME_BUG = ("Airframe unpacks elevator_limits with float() before checking it: a number, "
+                 "None, a string or a sequence of other than two reals raises Python's own "
+                 "TypeError/ValueError (not naming elevator_limits), and an infinite limit "
+                 "is accepted")
+
+
+@pytest.mark.xfail(strict=True, reason=_AIRFRAME_BUG)
+@FUZZ
+@given(limits=st.one_of(VALUES, st.tuples(NUMBERS, NUMBERS)))
+def test_airframe_elevator_limits_fuzzed(limits):
+    outcome(lambda: Airframe(name="fuzz", **{**AIRFRAME, "elevator_limits": limits}),
+            {"elevator_limits"}, _airframe_then)
+
+
+@pytest.mark.xfail(strict=True, reason=_AIRFRAME_BUG)
+@pytest.mark.parametrize("limits", [0.3, None, "ab", (-0.3,), (-0.3, 0.2, 0.1), ("a", 0.3),
+                                    (-math.inf, 0.3), (-0.3, math.inf)],
+                         ids=["number", "None", "string", "one", "three", "text", "-inf",
+                              "inf"])
+def test_airframe_refuses_elevator_limits_not_two_finite_reals(limits):
+    with pytest.raises((ValueError, TypeError), match="elevator_limits"):
+        Airframe(name="bad", **{**AIRFRAME, "elevator_limits": limits})
