@@ -698,13 +698,7 @@ def test_airframe_elevator_limits_of_two_numbers(lo, hi):
             {"elevator_limits"}, _airframe_then)
 
 
-_AIRFRAME_BUG = ("Airframe unpacks elevator_limits with float() before checking it: a number, "
-                 "None, a string or a sequence of other than two reals raises Python's own "
-                 "TypeError/ValueError (not naming elevator_limits), and an infinite limit "
-                 "is accepted")
 
-
-@pytest.mark.xfail(strict=True, reason=_AIRFRAME_BUG)
 @FUZZ
 @given(limits=st.one_of(VALUES, st.tuples(NUMBERS, NUMBERS)))
 def test_airframe_elevator_limits_fuzzed(limits):
@@ -712,7 +706,6 @@ def test_airframe_elevator_limits_fuzzed(limits):
             {"elevator_limits"}, _airframe_then)
 
 
-@pytest.mark.xfail(strict=True, reason=_AIRFRAME_BUG)
 @pytest.mark.parametrize("limits", [0.3, None, "ab", (-0.3,), (-0.3, 0.2, 0.1), ("a", 0.3),
                                     (-math.inf, 0.3), (-0.3, math.inf)],
                          ids=["number", "None", "string", "one", "three", "text", "-inf",

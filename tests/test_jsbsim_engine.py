@@ -131,8 +131,7 @@ def test_surface_maps_have_the_xml_stops_bias_and_hysteresis(c172x):
     assert (el.lo, el.hi) == pytest.approx((-ELEVATOR_STOP, ELEVATOR_STOP), abs=1e-9)
     assert el.bias == pytest.approx(ELEVATOR_BIAS, abs=1e-5)
     assert el.hysteresis == pytest.approx(ELEVATOR_HYSTERESIS, abs=1e-4)
-    # the slopes within the hysteresis's effect on the sweep near the stops (2 %; exactly:
-    # the xfail test below)
+    # the slopes (to 0.1 %: test_elevator_slopes_are_the_xml_gains)
     assert el.slope_hi == pytest.approx(ELEVATOR_HI, rel=0.02)
     assert el.slope_lo == pytest.approx(ELEVATOR_LO, rel=0.02)
     # the rudder: an aerosurface_scale straight to the deflection
@@ -155,11 +154,6 @@ def test_surface_maps_have_the_xml_stops_bias_and_hysteresis(c172x):
     assert c172x.steer_limit == af.steer_limit
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "JSBSimModel._sweep fits the slopes to the mean of the rising and falling reading at each "
-    "level, keeping levels within 99.5 % of the stop; at +0.8 and −0.7 one of the two readings "
-    "is clipped by the actuator's ±0.34 rad (the other, h/2 = 0.025 rad away, is not), so the "
-    "mean passes the test and biases slope_hi 0.4 % and slope_lo 1.3 % low"))
 def test_elevator_slopes_are_the_xml_gains(c172x):
     el = c172x.surfaces["elevator"]
     assert el.slope_hi == pytest.approx(ELEVATOR_HI, rel=1e-3)
@@ -256,10 +250,6 @@ def test_backlash_inverse_settles_on_the_commanded_deflection(high_fleet, d):
     assert np.isfinite(high_fleet.X).all()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the slope_lo bias of the sweep (test_elevator_slopes_are_the_xml_gains): to_norm "
-    "under-commands up elevator by 1.3 %, so up deflections of 0.15 and 0.2 rad settle 1.6 "
-    "and 2.3 mrad beyond the ones commanded"))
 @pytest.mark.parametrize("d", [-0.15, -0.2])
 def test_backlash_inverse_settles_on_up_elevator(high_fleet, d):
     from_below = (hold(high_fleet, d - 0.04, 30), hold(high_fleet, d, 30))[1]
@@ -268,11 +258,6 @@ def test_backlash_inverse_settles_on_up_elevator(high_fleet, d):
     assert from_above == pytest.approx(d, abs=1e-3)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "JSBSimFleet adds the backlash inverse's h/2 before SurfaceMap.to_norm, which clips the "
-    "deflection to the stop first: the hysteresis then keeps the surface h/2 = 25 mrad short "
-    "of each ±0.34 rad stop, even for a command beyond it (it settles at 0.316 and −0.319 "
-    "rad, the latter with the slope_lo bias)"))
 @pytest.mark.parametrize("stop", [ELEVATOR_STOP, -ELEVATOR_STOP])
 def test_fleet_elevator_reaches_its_stops(high_fleet, stop):
     hold(high_fleet, 0.0, 30)
@@ -426,11 +411,6 @@ def test_reset_places_and_trims_as_asked(c172x, track):
     assert not fleet.weight_on_wheels.any()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "JSBSimFleet.reset in a mean wind: the member is trimmed as if the air were still (its "
-    "ground velocity is the air-relative velocity asked) and the wind is set only after the "
-    "trim, so with a 4 m/s headwind it starts at 31.3 m/s over the ground instead of 27.3 and "
-    "its airspeed then rises towards 35 m/s"))
 def test_reset_in_wind_flies_the_asked_ground_velocity(c172x, track):
     wind = (-4.0, 3.0, 0.0)  # a headwind and a crosswind from the left
     fleet = c172x.fleet(wind=Wind(wind), sensors=False)
