@@ -897,6 +897,30 @@ def _study_faults(args) -> _Section:
     return _Section(md, figures, csv_rows=rows)
 
 
+def _study_jsbsim(args) -> _Section:
+    from .experiments import jsbsim_study as js
+
+    cv = js.cross_validation()
+    cases = js.c172x_cases()
+    out = args.out.path
+    n = min(args.landings, js.C172X_LANDINGS)
+    turbulent, results = js.c172x_turbulence(out / "jsbsim" / "c172x-light", n=n)
+    md = ("## JSBSim: the UAV's export against our engine, and JSBSim's c172x\n\n"
+          "### Trim, modes and doublets (targets 2 %, 3 %, 0.01 1/s, 5 %)\n\n"
+          + markdown_table(cv["static"], digits=4)
+          + "\n\n### Table 3's still-air landings on both engines (targets 3 m, 0.1 m/s "
+            "without the flare)\n\n" + markdown_table(cv["landings"], digits=3)
+          + "\n\n### The c172x, designed on JSBSim, flare on\n\n"
+          + markdown_table(cases, digits=3)
+          + f"\n\n### The c172x in light turbulence ({n} landings per controller)\n\n"
+          + markdown_table(turbulent, digits=3))
+
+    def figures(out: Path) -> list:
+        return [js.figure(out / "jsbsim" / "jsbsim_c172x.png", results)]
+
+    return _Section(md, figures, csv_rows=cases)
+
+
 #: ``aimc reproduce``: (NAME, study) in the order they run; each study computes and returns a
 #: :class:`_Section`, which the command then writes under the output folder.
 STUDIES = (
@@ -907,6 +931,7 @@ STUDIES = (
     ("table3_monte_carlo", _study_monte_carlo),
     ("elevator_mismatch", _study_elevator),
     ("faults", _study_faults),
+    ("jsbsim", _study_jsbsim),
 )
 
 

@@ -39,6 +39,8 @@ C172X_WINDS = {"calm": (0.0, 0.0, 0.0), "headwind 5 m/s": (-5.0, 0.0, 0.0),
 MAX_Y, MAX_SINK = 2.0, 1.0
 #: The cross-validation's targets for the still-air landings: |Δx| (m), |Δsink| (m/s).
 LANDING_DX, LANDING_DSINK = 3.0, 0.1
+#: Light-turbulence landings of the c172x per controller in ``aimc reproduce`` (at most).
+C172X_LANDINGS = 100
 CRUISE = (50.0, 0.0, 4000.0)
 LANDING = (45.0, -math.asin(2.0 / 45.0), 50.0)
 
