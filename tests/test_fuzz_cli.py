@@ -90,13 +90,14 @@ class StandIns:
         mp.setattr(aircraft_report, "text", lambda r: "aircraft of 200 kg")
 
         def fly(controller="aimc", wind=(0.0, 0.0, 0.0), turbulence="none", seed=0, **kw):
-            self._work("landing", (controller, tuple(wind), turbulence, seed))
+            self._work("landing", (controller, tuple(wind), turbulence, seed,
+                                   kw.get("engine", "aimc"), kw.get("aircraft")))
             return landing_result(controller, wind, touched, stopped)
 
         mp.setattr(aimc.autoland, "fly", fly)
         if not real_landing_figure:
             mp.setattr(aimc.cli, "_landing_figure",
-                       lambda res, out: _write(out / f"landing_{res.controller}.png"))
+                       lambda res, out, flown_by="": _write(out / f"landing_{res.controller}.png"))
 
         def fault_rows(faults=(), n=200, seed=1, **kw):
             self._work("faults", (tuple(faults), n, seed, kw.get("target_n")))
@@ -401,7 +402,9 @@ def test_a_landing_without_touchdown_says_so_and_exits_1(json_mode, monkeypatch)
         r = json.loads(stdout)
         assert r["touched_down"] is False and r["rollout_distance"] is None
     else:
-        assert stdout.startswith("no touchdown within 2.0 s") and "nan" not in stdout
+        first, second = stdout.splitlines()[:2]
+        assert first == "engine aimc: our 6-DOF model of the paper's UAV"
+        assert second.startswith("no touchdown within 2.0 s") and "nan" not in stdout
         assert "wheels 0.0 m up" in stdout
 
 
@@ -574,18 +577,95 @@ FAULT = Rule(_FAULT_VALID,
               "elevator=1@h=20001", "altimeter-bias=0.5@t=0", " cg = 0.1 @ t = 20 "],
              st.text(max_size=20), _fault_ok)
 SEED = integer(0, 2**63 - 1)
-#: Command → {option: Rule}; --foptd takes three values, --out and --params are files.
+
+#: --aircraft: a model shipped with JSBSim or a directory holding exactly one
+#: aircraft/NAME/NAME.xml ("export" in the example's folder; "two" holds two, "target" none).
+#: Whether a text is accepted depends on the file system, so the verdict is taken in the
+#: example's folder (:func:`_landing_verdict`); the Rule's own is a placeholder.
+try:
+    import jsbsim as _jsbsim
+
+    JSBSIM_ROOT = Path(_jsbsim.get_default_root_dir())
+except ImportError:  # the jsbsim engine is optional: every --engine jsbsim is then refused
+    JSBSIM_ROOT = None
+SHIPPED_AIRCRAFT = (sorted(d.name for d in (JSBSIM_ROOT / "aircraft").iterdir()
+                           if (d / f"{d.name}.xml").is_file())
+                    if JSBSIM_ROOT is not None else [])
+AIRCRAFT = Rule(st.sampled_from(["c172x", "export", "./export/", *SHIPPED_AIRCRAFT[:5]]),
+                ["c172x", " c172x", "C172X", "c172x/", "c172x.xml", "aircraft/c172x", "", ".",
+                 "two", "target", "export/aircraft", "missing", "a\x00b", "x" * 300, "/",
+                 *SHIPPED_AIRCRAFT[-3:]],
+                st.text(max_size=12), lambda t: None)
+#: The fault kinds the JSBSim engine flies (docs/faults.md: the sensor faults).
+SENSOR_FAULTS = ("gyro-bias", "gyro-dropout", "altimeter-bias", "altimeter-dropout")
+
+
+def _aircraft_ok(text: str) -> bool:
+    """Whether ``--aircraft TEXT`` names something to fly, in the current folder."""
+    if text == "" or "\x00" in text:
+        return False
+    if os.path.isdir(text):
+        folder = os.path.join(text, "aircraft")
+        try:
+            names = [n for n in os.listdir(folder)
+                     if os.path.isfile(os.path.join(folder, n, f"{n}.xml"))]
+        except OSError:
+            return False
+        return len(names) == 1
+    return "/" not in text and text in SHIPPED_AIRCRAFT
+
+
+def _value(argv: list[str], option: str):
+    """The value given to ``option`` in ``argv`` (None if absent)."""
+    return argv[argv.index(option) + 1] if option in argv else None
+
+
+def _landing_verdict(argv: list[str]):
+    """The option ``aimc landing`` refuses once every value has parsed (None: none), in the
+    order docs/cli.md gives: --aircraft without --engine jsbsim; --engine jsbsim without the
+    jsbsim package; an --aircraft that names nothing; an airframe --fault with JSBSim."""
+    engine = (_value(argv, "--engine") or "aimc").strip()
+    aircraft = _value(argv, "--aircraft")
+    faults = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--fault"]
+    if aircraft is not None and engine != "jsbsim":
+        return "--aircraft"
+    if engine == "jsbsim" and JSBSIM_ROOT is None:
+        return "--engine"
+    if aircraft is not None and not _aircraft_ok(aircraft):
+        return "--aircraft"
+    kinds = [f.strip().partition("@")[0].partition("=")[0].strip() for f in faults]
+    if engine == "jsbsim" and any(k not in SENSOR_FAULTS for k in kinds):
+        return "--fault"
+    return None
+
+
+#: --export-jsbsim: (folder under the example's, accepted); the export refuses an existing
+#: file, a folder under a file and a name too long for the file system.
+GOOD_EXPORT = st.one_of(st.sampled_from(["jsb", ".", "target", "target/new/deeper"]),
+                        ODD_NAME.map(lambda name: f"target/{name}"))
+ANY_EXPORT = st.one_of(
+    st.sampled_from([("", False), ("target/sentinel.bin", False),
+                     ("target/sentinel.bin/sub", False), ("a\x00b", False), ("x" * 300, False)]),
+    GOOD_EXPORT.map(lambda d: (d, True)))
+JSBSIM_NAME = Rule(st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,15}", fullmatch=True),
+                   ["uav200", "_", "a1", "1a", "", " uav", "uav ", "uav-1", "a.b", "a/b", "é",
+                    "uav\n", "-uav", "Z9_"],
+                   st.text(max_size=12),
+                   lambda t: re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", t) is not None)
+#: Command → {option: Rule}; --foptd takes three values, --out, --params and --export-jsbsim
+#: are files.
 OPTIONS = {
     "design": {"--foptd": None, "--out": None},
     "rls-demo": {"--noise-std": number(0, 1e6), "--output-noise-std": number(0, 1e6),
                  "--seed": SEED, "--steps": integer(1, 10**5), "--period": integer(2, 10**5),
                  "--f0": number(1e-6, 1e12), "--out": None, "--history": None},
     "processes": {"--seed": SEED, "--out": None},
-    "aircraft": {"--params": None},
+    "aircraft": {"--params": None, "--export-jsbsim": None, "--name": JSBSIM_NAME},
     "landing": {"--controller": choice(("imc", "aimc", "pid")), "--wind": WIND,
                 "--turbulence": choice(("none", "light", "moderate", "severe")),
                 "--seed": SEED, "--out": None, "--flare": None, "--no-flare": None,
-                "--fault": FAULT},
+                "--fault": FAULT, "--engine": choice(("aimc", "jsbsim")),
+                "--aircraft": AIRCRAFT},
     "reproduce": {"--landings": integer(1, 10**5), "--out": None},
     "faults": {"--landings": integer(1, 10**5), "--target-landings": integer(1, 10**5),
                "--fault": FAULT, "--seed": SEED, "--out": None},
@@ -636,12 +716,32 @@ def draw_command_line(data, command: str, suspect: str):
         elif option == "--params":
             path, ok = data.draw(ANY_PARAMS) if option == suspect else (data.draw(GOOD_PARAMS),
                                                                          True)
-            refused = None if ok else option
+            refused = refused if ok else option
             argv += ["--params", path]
+        elif option == "--export-jsbsim":
+            path, ok = data.draw(ANY_EXPORT) if option == suspect else (data.draw(GOOD_EXPORT),
+                                                                         True)
+            refused = refused if ok else option
+            argv += ["--export-jsbsim", path]
+        elif option == "--aircraft":  # its verdict comes later, in the example's folder
+            text = (data.draw(AIRCRAFT.anything, label=option)[0] if option == suspect
+                    else data.draw(AIRCRAFT.valid, label=option))
+            argv += ["--aircraft", text]
         else:
             text, verdict = draw_value(data, OPTIONS[command][option], option, suspect)
             refused = verdict or refused
             argv += [option, text]
+    # --aircraft is for --engine jsbsim, --name for --export-jsbsim: mostly given with them
+    for needs, partner, value in (("--aircraft", "--engine", "jsbsim"),
+                                  ("--name", "--export-jsbsim", "jsb")):
+        if needs in argv and suspect != partner and data.draw(
+                st.sampled_from([True, True, True, False]), label=f"{partner} for {needs}"):
+            if partner in argv:
+                argv[argv.index(partner) + 1] = value
+            else:
+                argv += [partner, value]
+    if refused is None and "--name" in argv and "--export-jsbsim" not in argv:
+        refused = "--name"
     return argv, refused, out, write_fails
 
 
@@ -653,10 +753,19 @@ def draw_value(data, rule: Rule, option: str, suspect: str):
     return text, None if ok else option
 
 
+SHIPPED_PARAMS = (Path(aimc.__file__).parent / "data" / "uav200.toml").read_text(encoding="utf-8")
+
+
 def _prepare_example(root: Path) -> Path:
-    """The example's folder: files for --params, and the output folder with a user's file and
-    a folder ``blocked`` in which every figure's name is taken by a directory."""
-    (root / "good.toml").write_text("[mass]\nmass = 200.0\n")
+    """The example's folder: files for --params (good.toml a copy of the shipped aircraft's),
+    JSBSim aircraft folders for --aircraft ("export" with one aircraft, "two" with two), and
+    the output folder with a user's file and a folder ``blocked`` in which every figure's name
+    is taken by a directory."""
+    (root / "good.toml").write_text(SHIPPED_PARAMS, encoding="utf-8")
+    for folder, names in (("export", ["uav200"]), ("two", ["a", "b"])):
+        for name in names:
+            (root / folder / "aircraft" / name).mkdir(parents=True)
+            (root / folder / "aircraft" / name / f"{name}.xml").write_text("<fdm_config/>")
     (root / "bad.toml").write_text("[mass\n")
     (root / "binary.toml").write_bytes(b"\xff\xfe\x00")
     folder = root / "target"
@@ -676,6 +785,10 @@ def check_command_line(command: str, suspect: str, data) -> None:
         stand = StandIns(mp, real_landing_figure=False)
         before = tree(root)
 
+        if command == "landing" and refused is None:
+            refused = _landing_verdict(argv)
+        export = _value(argv, "--export-jsbsim") if refused is None else None
+
         code, stdout, err = run(argv)
 
         assert "Traceback" not in stdout + err
@@ -691,7 +804,18 @@ def check_command_line(command: str, suspect: str, data) -> None:
         else:
             assert (code, err) == (0, ""), (argv, code, err)
             assert stand.ran
-            if "--json" in argv:
+            if command == "landing":
+                engine = (_value(argv, "--engine") or "aimc").strip()
+                assert stand.calls[-1][1][4:] == (engine, _value(argv, "--aircraft"))
+            if export is not None:
+                name = _value(argv, "--name") or "uav200"
+                xml = Path(export) / "aircraft" / name / f"{name}.xml"
+                assert (root / xml).is_file()
+                if "--json" in argv:
+                    assert json.loads(stdout)["jsbsim_xml"] == str(xml)
+                else:
+                    assert stdout.endswith(f"wrote the JSBSim aircraft {xml}\n")
+            elif "--json" in argv:
                 json.loads(stdout)
                 if out is None:
                     assert tree(root) == before  # --json without --out writes nothing

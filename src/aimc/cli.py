@@ -47,6 +47,10 @@ MAX_WIND = 100.0  # m/s, per NED component
 MAX_WORKERS = 1024
 MAX_CHUNK = 2047  # aimc.campaigns.chunk.MAX_CHUNK (a test keeps them equal)
 DEFAULT_CHUNK = 500  # aimc.campaigns.runner.DEFAULT_CHUNK
+#: The flight-dynamics engines of ``aimc landing --engine`` (:data:`aimc.autoland.landing.ENGINES`).
+ENGINES = ("aimc", "jsbsim")
+#: ``--name``: the name of an exported JSBSim aircraft (:func:`aimc.jsbsim.export_jsbsim`'s rule).
+JSBSIM_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 class CommandError(Exception):
@@ -252,6 +256,45 @@ def params_file(text: str) -> Path:
     return path
 
 
+def jsbsim_aircraft(text: str) -> str:
+    """``--aircraft``: a JSBSim model name or a directory, not empty and without a NUL character
+    (what it names is checked by :func:`_locate_aircraft` once ``--engine`` is known)."""
+    if text == "":
+        raise argparse.ArgumentTypeError("must name a model shipped with JSBSim or an exported "
+                                         "aircraft directory; got an empty string")
+    if "\0" in text:
+        raise argparse.ArgumentTypeError(f"must not contain a NUL character; got {text!r}")
+    return text
+
+
+jsbsim_aircraft.__name__ = "aircraft"
+
+
+def export_directory(text: str) -> Path:
+    """``--export-jsbsim``: a directory name, not empty and without a NUL character (the export
+    checks that it is, or can be made, a writable directory)."""
+    if text == "":
+        raise argparse.ArgumentTypeError("must name a directory; got an empty string")
+    if "\0" in text:
+        raise argparse.ArgumentTypeError(f"must not contain a NUL character; got {text!r}")
+    return Path(text)
+
+
+export_directory.__name__ = "directory"
+
+
+def jsbsim_name(text: str) -> str:
+    """``--name``: a simple identifier (ASCII letters, digits and underscores, not starting with
+    a digit), the exported aircraft's folder and file name."""
+    if not JSBSIM_NAME.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"must be a simple identifier (ASCII letters, digits and "
+                                         f"underscores, not starting with a digit); got {text!r}")
+    return text
+
+
+jsbsim_name.__name__ = "name"
+
+
 def scheduler_address(text: str) -> str:
     """A Dask scheduler's address, ``tcp://host:port`` (or another protocol Dask speaks)."""
     text = text.strip()
@@ -390,6 +433,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "models (eq. 34), modes, stall speed, q/δe")
     ac.add_argument("--params", type=params_file, metavar="FILE",
                     help="aircraft parameter file (TOML; default: the paper's UAV)")
+    ac.add_argument("--export-jsbsim", type=export_directory, metavar="DIR",
+                    help="also write the aircraft as a JSBSim model, DIR/aircraft/NAME/NAME.xml "
+                         "(DIR is created; aimc landing flies it with its jsbsim engine)")
+    ac.add_argument("--name", type=jsbsim_name, metavar="NAME",
+                    help="with --export-jsbsim: the JSBSim aircraft's name, ASCII letters, digits "
+                         "and underscores, not starting with a digit (default uav200)")
     ac.add_argument("--json", action="store_true", help="print one JSON object")
     ac.set_defaults(func=cmd_aircraft)
 
@@ -414,7 +463,15 @@ def build_parser() -> argparse.ArgumentParser:
     la.add_argument("--fault", type=fault_spec, action="append", default=[],
                     metavar="KIND=VALUE@t=S|@h=M",
                     help="an in-flight fault at a time (s) or a height (m), repeatable, e.g. "
-                         "elevator=0.5@h=30; kinds: " + ", ".join(FAULT_KINDS))
+                         "elevator=0.5@h=30; kinds: " + ", ".join(FAULT_KINDS)
+                         + " (with --engine jsbsim the sensor faults only: the gyro-* and "
+                           "altimeter-* kinds)")
+    la.add_argument("--engine", type=choice, choices=ENGINES, default="aimc",
+                    help="flight-dynamics engine: aimc (our 6-DOF model of the paper's UAV) or "
+                         "jsbsim (default aimc)")
+    la.add_argument("--aircraft", type=jsbsim_aircraft, metavar="NAME|DIR",
+                    help="with --engine jsbsim: a model shipped with JSBSim (e.g. c172x) or an "
+                         "exported aircraft directory (default: the export of the paper's UAV)")
     la.add_argument("--json", action="store_true", help="print the touchdown metrics as JSON")
     la.set_defaults(func=cmd_landing)
 
@@ -481,11 +538,63 @@ def _check_combinations(args) -> None:
     if getattr(args, "workers", None) is not None and args.scheduler is not None:
         raise CommandError("argument --workers: only for the local cluster, not with "
                            "--scheduler (the cluster has its own workers)")
+    if getattr(args, "name", None) is not None and args.export_jsbsim is None:
+        raise CommandError("argument --name: only with --export-jsbsim (it names the exported "
+                           "JSBSim aircraft)")
+    if getattr(args, "engine", None) is not None:
+        _check_engine(args)
     if getattr(args, "default_out", None) and args.out is None and not args.json:
         try:
             args.out = out_dir(args.default_out)
         except argparse.ArgumentTypeError as exc:
             raise CommandError(f"argument --out (default {args.default_out}): {exc}") from None
+
+
+def _check_engine(args) -> None:
+    """``aimc landing``'s ``--engine``, ``--aircraft`` and ``--fault`` together: JSBSim is
+    importable, the aircraft exists (``args.jsbsim``: its JSBSim root and model name), the
+    faults are ones the JSBSim engine flies."""
+    args.jsbsim = None
+    if args.engine != "jsbsim":
+        if args.aircraft is not None:
+            raise CommandError("argument --aircraft: only with --engine jsbsim (our engine flies "
+                               "the paper's UAV)")
+        return
+    try:
+        import jsbsim  # noqa: F401
+    except ImportError:
+        raise CommandError("argument --engine: the jsbsim engine needs the jsbsim package "
+                           "(pip install 'jsbsim>=1.2')") from None
+    if args.aircraft is not None:
+        args.jsbsim = _locate_aircraft(args.aircraft)
+    _check_jsbsim_faults(args.fault)
+
+
+def _check_jsbsim_faults(faults) -> None:
+    """Refuse the faults that change the airframe: the JSBSim engine flies sensor faults only
+    (:class:`~aimc.jsbsim.fleet.JSBSimFleet` refuses the others too, but only once the aircraft
+    is loaded and the autopilot designed)."""
+    from .uav.faults import KINDS, SensorFault
+
+    airframe = [f.spec for f in faults if not isinstance(f, SensorFault)]
+    if airframe:
+        sensor = [kind for kind, cls in KINDS.items() if issubclass(cls, SensorFault)]
+        raise CommandError(f"argument --fault: the jsbsim engine flies sensor faults only "
+                           f"({', '.join(sensor)}); {', '.join(airframe)} change our flight "
+                           f"model's parameters, which JSBSim does not read")
+
+
+def _locate_aircraft(text: str) -> tuple[Path, str]:
+    """(JSBSim root, model name) of ``--aircraft`` (:func:`aimc.jsbsim.model.locate`), or
+    :class:`CommandError` naming the argument."""
+    from .jsbsim.model import locate
+
+    try:
+        return locate(text)
+    except (ValueError, TypeError) as exc:
+        raise CommandError(f"argument --aircraft: {exc}") from None
+    except OSError as exc:  # e.g. a name too long for the file system
+        raise CommandError(f"argument --aircraft: cannot use {text!r}: {_reason(exc)}") from None
 
 
 # -- writing ----------------------------------------------------------------------------------
@@ -596,32 +705,68 @@ def cmd_processes(args) -> int:
 def cmd_aircraft(args) -> int:
     from .experiments import aircraft_report
 
+    xml = _export_jsbsim(args) if args.export_jsbsim is not None else None
     r = aircraft_report.report(args.params)
     if args.json:
-        _print_json(r)
+        _print_json(r if xml is None else {**r, "jsbsim_xml": str(xml)})
         return OK
     print(aircraft_report.text(r))
+    if xml is not None:
+        print(f"wrote the JSBSim aircraft {xml}")
     return OK
+
+
+def _export_jsbsim(args) -> Path:
+    """``--export-jsbsim DIR``: the aircraft of ``--params`` written as DIR/aircraft/NAME/NAME.xml
+    (:func:`aimc.jsbsim.export_jsbsim`), before the report; a DIR the export refuses or cannot
+    write in is a usage error naming the argument."""
+    from .jsbsim.export import export_jsbsim
+    from .uav.params import load_params
+
+    params = load_params(args.params)
+    directory = args.export_jsbsim
+    try:
+        return export_jsbsim(params, directory, args.name or "uav200")
+    except ValueError as exc:
+        raise CommandError(f"argument --export-jsbsim: {exc}") from None
+    except OSError as exc:
+        where = exc.filename or directory
+        raise CommandError(f"argument --export-jsbsim: cannot write {str(where)!r}: "
+                           f"{_reason(exc)}") from None
+
+
+def _flown_by(args) -> str:
+    """Which engine and aircraft ``aimc landing`` flies, for the text output and the figure."""
+    if args.engine == "aimc":
+        return "engine aimc: our 6-DOF model of the paper's UAV"
+    if getattr(args, "jsbsim", None) is None:
+        return "engine jsbsim: the paper's UAV exported to JSBSim"
+    root, model = args.jsbsim
+    return f"engine jsbsim: {model} ({root / 'aircraft' / model / f'{model}.xml'})"
 
 
 def cmd_landing(args) -> int:
     from .autoland import fly
 
+    aircraft = None if getattr(args, "jsbsim", None) is None else args.aircraft
     res = fly(args.controller, args.wind, args.turbulence, seed=args.seed, flare=args.flare,
-              faults=args.fault)
+              faults=args.fault, engine=args.engine, aircraft=aircraft)
     m = res.metrics[0]
     faults = [{"fault": f.spec, "time": float(res.fault_times[i, 0])}
               for i, f in enumerate(res.faults)]
-    out = {"controller": args.controller, "wind": list(res.wind), "turbulence": args.turbulence,
-           "seed": args.seed, "flare": args.flare, "faults": faults, **m}
+    out = {"controller": args.controller, "engine": args.engine, "aircraft": aircraft,
+           "wind": list(res.wind), "turbulence": args.turbulence, "seed": args.seed,
+           "flare": args.flare, "faults": faults, **m}
     failure = None
     if args.out:
         try:
-            out["figure"] = str(_landing_figure(res, args.out.path))
+            out["figure"] = str(_landing_figure(res, args.out.path, _flown_by(args)))
         except OSError as exc:
             failure = exc
     t_end = float(res.t[-1]) if getattr(res, "t", None) is not None and len(res.t) else None
     ended = f"{t_end:.1f} s" if t_end is not None else "the run's time limit"
+    if not args.json:
+        print(_flown_by(args))
     if args.json:
         _print_json(out)
     elif not m["touched_down"]:
@@ -646,8 +791,10 @@ def cmd_landing(args) -> int:
                     else "never triggered")
             print(f"fault {f['fault']}: {when}")
         if "model_gain" in m:
-            print(f"internal model's gain at 1/λ0 at touchdown {m['model_gain']:.3f}, the "
-                  f"aircraft's {m['true_gain']:.3f}")
+            truth = (f"the aircraft's {m['true_gain']:.3f}" if math.isfinite(m["true_gain"])
+                     else "the aircraft's unknown (a JSBSim model without its parameter "
+                          "file)")
+            print(f"internal model's gain at 1/λ0 at touchdown {m['model_gain']:.3f}, {truth}")
     if "figure" in out and not args.json:
         print(f"wrote {out['figure']}")
     if failure:
@@ -658,7 +805,7 @@ def cmd_landing(args) -> int:
     return OK
 
 
-def _landing_figure(res, out: Path) -> Path:
+def _landing_figure(res, out: Path, flown_by: str = "") -> Path:
     import matplotlib.pyplot as plt
 
     out.mkdir(parents=True, exist_ok=True)
@@ -672,7 +819,8 @@ def _landing_figure(res, out: Path) -> Path:
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("t (s)")
-    axes[0].set_title(f"{res.controller.upper()} landing, wind {res.wind}", fontsize=9)
+    flown_by = f"; {flown_by.partition(' (')[0]}" if flown_by else ""
+    axes[0].set_title(f"{res.controller.upper()} landing, wind {res.wind}{flown_by}", fontsize=9)
     fig.tight_layout()
     path = out / f"landing_{res.controller}.png"
     try:
