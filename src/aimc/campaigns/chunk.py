@@ -41,8 +41,9 @@ def _design(spec: CampaignSpec, engine: str = "aimc"):
         else:
             from ..jsbsim import open_model
 
-            model = open_model(jsbsim_model)
-            _DESIGNS[key] = (None, design_autopilot(model, track=model.default_track()),
+            model = open_model(jsbsim_model)  # an export brings its parameter file
+            source = model if model.params is None else model.params
+            _DESIGNS[key] = (None, design_autopilot(source, track=model.default_track()),
                              jsbsim_model)
     return _DESIGNS[key]
 

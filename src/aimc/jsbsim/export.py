@@ -3,7 +3,9 @@
 :func:`export_jsbsim` writes ``DIR/aircraft/NAME/NAME.xml``, a JSBSim model of the aircraft that
 :mod:`aimc.uav.dynamics` flies, so that ``jsbsim.FGFDMExec(str(DIR))`` and
 ``fdm.load_model(NAME)`` load it (or ``FGFDMExec(None)`` with ``set_aircraft_path``: the file
-needs nothing outside its own folder; its engine lies in ``DIR/aircraft/NAME/Engines``). Our
+needs nothing outside its own folder; its engine lies in ``DIR/aircraft/NAME/Engines``). The
+parameter file itself goes beside it as ``aimc.toml`` (:data:`PARAMS_FILE`), so that the
+directory alone flies with that file's design (:class:`aimc.jsbsim.JSBSimModel`). Our
 units are SI; the file speaks JSBSim's (ft, in, lbf, slug), converted here with the exact
 definitions of the foot, inch, pound-force and pound-mass.
 
@@ -501,4 +503,28 @@ def export_jsbsim(params: AircraftParams, directory, name: str = "uav200") -> Pa
            f"  The thruster of {name}'s engine: direct (thrust as the engine gives it, none).")
     path = folder / f"{name}.xml"
     _write(path, root, header)
+    try:
+        (folder / PARAMS_FILE).write_text(params_toml(params), encoding="utf-8")
+    except OSError as exc:
+        raise ValueError(f"directory {str(directory)!r}: cannot write {PARAMS_FILE} there: "
+                         f"{exc}") from None
     return path
+
+
+#: The parameter file an export came from, written beside its XML (``aimc.toml``):
+#: :class:`~aimc.jsbsim.JSBSimModel` reads it, so that an exported directory flies with that
+#: file's design, track, sensors and true pitch-rate gain.
+PARAMS_FILE = "aimc.toml"
+
+
+def params_toml(params: AircraftParams) -> str:
+    """The parameter file of ``params`` as TOML text (every key, the optional ones with the
+    values they took), which :func:`aimc.uav.parse_params` reads back to the same values."""
+    lines = [f"# The aimc parameter file of this JSBSim aircraft (from {params.source or '?'})."]
+    for section, keys in params.values.items():
+        lines.append(f"\n[{section}]")
+        for key, value in keys.items():
+            text = ("[" + ", ".join(repr(float(v)) for v in value) + "]"
+                    if isinstance(value, (list, tuple)) else repr(float(value)))
+            lines.append(f"{key} = {text}")
+    return "\n".join(lines) + "\n"

@@ -137,8 +137,9 @@ def quiet():
     sys.stdout.flush()
     sys.stderr.flush()
     saved = os.dup(1), os.dup(2)
-    try:
-        with open(os.devnull, "w") as null:
+    try:  # the process's descriptors, and Python's streams where they are replaced
+        with (open(os.devnull, "w") as null, contextlib.redirect_stdout(null),
+              contextlib.redirect_stderr(null)):
             os.dup2(null.fileno(), 1)
             os.dup2(null.fileno(), 2)
             yield
@@ -226,7 +227,8 @@ class JSBSimModel:
     params : AircraftParams, optional
         The parameter file an exported aircraft came from: a landing flown on it is then
         designed on our model of that file, and its sensors take that file's noise (default:
-        the shipped UAV's sensors).
+        the export's own ``aimc.toml`` where there is one, else none: the design is JSBSim's
+        and the sensors the shipped UAV's).
     """
 
     def __init__(self, aircraft="c172x", *, params=None):
@@ -235,6 +237,8 @@ class JSBSimModel:
         if params is not None and not isinstance(params, AircraftParams):
             raise TypeError(f"params must be an AircraftParams; got {type(params).__name__}")
         self.root, self.model = locate(aircraft)
+        if params is None:
+            params = exported_params(self.root, self.model)
         self.name = f"jsbsim:{self.model}"
         self.params = params
         self.sensor_params = params or load_params()
@@ -564,6 +568,21 @@ def planet_radii(xml_path) -> tuple[float, float]:
         if len(axes) == 2:
             a, b = axes
     return b * b / a, a
+
+
+def exported_params(root, model: str):
+    """The parameter file :func:`~aimc.jsbsim.export_jsbsim` wrote beside an exported aircraft
+    (``aircraft/NAME/aimc.toml``), or None for an aircraft without one (a JSBSim model)."""
+    from ..uav.params import parse_params
+    from .export import PARAMS_FILE
+
+    path = Path(root) / "aircraft" / model / PARAMS_FILE
+    if not path.is_file():
+        return None
+    try:
+        return parse_params(path.read_text(encoding="utf-8"), str(path))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{str(path)!r} cannot be read: {exc}") from None
 
 
 _MODELS: dict = {}
