@@ -39,6 +39,7 @@ import math
 import numpy as np
 
 from .. import _checks
+from ..uav.aircraft import Readings
 from ..uav.dynamics import (
     C_AILERON,
     C_BRAKE,
@@ -71,9 +72,9 @@ from ..uav.dynamics import (
 from ..uav.faults import FaultSchedule, SensorFault
 from ..uav.params import N_PARAMS
 from ..uav.pitch_gain import pitch_rate_gain
-from ..uav.sensors import N_SIGNALS, S_PHI, S_PSI, S_VD, S_VN, Sensors, true_signals
+from ..uav.sensors import N_SIGNALS, Sensors, true_signals
 from ..uav.wind import DT_RANGE, KT, Wind, member_seeds
-from .model import FT, quiet
+from .model import FT, do_trim, quiet
 
 #: JSBSim's MIL-F-8785C probability-of-exceedance curve of each turbulence level.
 SEVERITY = {"none": 0, "light": 3, "moderate": 4, "severe": 6}
@@ -87,7 +88,7 @@ _READ = ("velocities/u-fps", "velocities/v-fps", "velocities/w-fps", "attitude/p
          "atmosphere/total-wind-down-fps")
 
 
-class JSBSimFleet:
+class JSBSimFleet(Readings):
     """N JSBSim aircraft flying the same model (the module docstring).
 
     Parameters
@@ -156,7 +157,6 @@ class JSBSimFleet:
         ValueError
             For a state of the wrong shape or not finite, or where JSBSim cannot trim.
         """
-        jsbsim = __import__("jsbsim")
         state = _checks.finite_array("state", state)
         if state.shape not in ((N_STATE,), (self.batch, N_STATE)):
             raise ValueError(f"state must have shape ({N_STATE},) or ({self.batch}, {N_STATE}); "
@@ -188,13 +188,8 @@ class JSBSimFleet:
             fdm["propulsion/set-running"] = -1
             with quiet():
                 fdm.run_ic()
-            try:
-                with quiet():
-                    fdm.do_trim(1)
-            except jsbsim.TrimFailureError:
-                raise ValueError(f"state: JSBSim cannot trim {self.model.model} at member "
-                                 f"{k}'s start ({va:.4g} m/s through the air, height "
-                                 f"{-X[k, X_PD]:.4g} m)") from None
+            do_trim(fdm, f"state: JSBSim cannot trim {self.model.model} at member {k}'s start "
+                         f"({va:.4g} m/s through the air, height {-X[k, X_PD]:.4g} m)")
             # the trim's controls become the commands; the trimmed air-relative state starts
             # again moving with the wind (JSBSim trims in still air, and its initial
             # condition's wind does not hold): the ground-relative body velocity is the
@@ -382,21 +377,6 @@ class JSBSimFleet:
             self._observed = True
         return self._true
 
-    @property
-    def euler(self) -> np.ndarray:
-        """Roll, pitch, yaw (rad), shape (N, 3)."""
-        return self.signals[:, S_PHI: S_PSI + 1].copy()
-
-    @property
-    def velocity_ned(self) -> np.ndarray:
-        """Ground-relative velocity in NED (m/s), shape (N, 3)."""
-        return self.signals[:, S_VN: S_VD + 1].copy()
-
-    def measure(self) -> dict[str, np.ndarray]:
-        """One sample of the sensors, with the sensor faults that have triggered."""
-        m = self.sensors.sample(self.signals)
-        self.faults.measure(m, self.time)
-        return m
 
     @property
     def contact_points(self) -> np.ndarray:

@@ -129,6 +129,17 @@ def load_fdm(root, model: str, dt: float = PROBE_DT, output_path=None):
     return fdm
 
 
+def do_trim(fdm, failure: str) -> None:
+    """JSBSim's full trim (``do_trim(1)``) of ``fdm``, quiet; a ValueError of ``failure`` if it
+    fails."""
+    jsbsim = _jsbsim()
+    try:
+        with quiet():
+            fdm.do_trim(1)
+    except jsbsim.TrimFailureError:
+        raise ValueError(failure) from None
+
+
 @contextlib.contextmanager
 def quiet():
     """Silence JSBSim's own messages (it prints to the process's standard output and error: a
@@ -312,20 +323,14 @@ class JSBSimModel:
         return self._trim(self._fdm if fdm is None else fdm, airspeed, gamma, altitude)
 
     def _trim(self, fdm, airspeed, gamma, altitude) -> TrimPoint:
-        jsbsim = _jsbsim()
         for axis in ("north", "east", "down"):
             fdm[f"atmosphere/wind-{axis}-fps"] = 0.0
         for cmd in ("elevator", "aileron", "rudder", "throttle", "pitch-trim", "roll-trim",
                     "yaw-trim", "steer", "left-brake", "right-brake"):
             fdm[f"fcs/{cmd}-cmd-norm"] = 0.0
         self.set_condition(fdm, airspeed, gamma, altitude)
-        try:
-            with quiet():
-                fdm.do_trim(1)
-        except jsbsim.TrimFailureError:
-            raise ValueError(f"no trim of {self.model} at {airspeed:g} m/s, γ = "
-                             f"{math.degrees(gamma):.2f}°, height {altitude:g} m: JSBSim's "
-                             f"trim failed") from None
+        do_trim(fdm, f"no trim of {self.model} at {airspeed:g} m/s, γ = "
+                     f"{math.degrees(gamma):.2f}°, height {altitude:g} m: JSBSim's trim failed")
         alpha, theta = fdm["aero/alpha-rad"], fdm["attitude/theta-rad"]
         ctrl = np.array([fdm[self.surfaces[s].position] for s in SURFACES]
                         + [fdm["fcs/throttle-cmd-norm"]])

@@ -73,7 +73,31 @@ QUATERNION_TOLERANCE = 1e-6
 LAG_STEPS = 2.5
 
 
-class Aircraft:
+class Readings:
+    """What an engine's batch of aircraft gives from its noise-free ``signals`` (N,
+    len(SIGNALS)), ``sensors``, ``faults`` and ``time``: the attitude, the ground velocity and
+    one sample of the sensors. Shared by :class:`Aircraft` and
+    :class:`aimc.jsbsim.fleet.JSBSimFleet`."""
+
+    @property
+    def euler(self) -> np.ndarray:
+        """Roll, pitch, yaw (rad), shape (N, 3)."""
+        return self.signals[:, S_PHI: S_PSI + 1].copy()
+
+    @property
+    def velocity_ned(self) -> np.ndarray:
+        """Ground-relative velocity in NED (m/s), shape (N, 3)."""
+        return self.signals[:, S_VN: S_VD + 1].copy()
+
+    def measure(self) -> dict[str, np.ndarray]:
+        """One sample of the sensors (:mod:`aimc.uav.sensors`), with the sensor faults that
+        have triggered."""
+        m = self.sensors.sample(self.signals)  # the state was checked by reset and step
+        self.faults.measure(m, self.time)
+        return m
+
+
+class Aircraft(Readings):
     """N aircraft flying in one wind field (each with its own turbulence and sensor noise).
 
     Parameters
@@ -281,22 +305,6 @@ class Aircraft:
             self._observed = True
         return self._true
 
-    @property
-    def euler(self) -> np.ndarray:
-        """Roll, pitch, yaw (rad), shape (N, 3)."""
-        return self.signals[:, S_PHI: S_PSI + 1].copy()
-
-    @property
-    def velocity_ned(self) -> np.ndarray:
-        """Ground-relative velocity in NED (m/s), shape (N, 3)."""
-        return self.signals[:, S_VN: S_VD + 1].copy()
-
-    def measure(self) -> dict[str, np.ndarray]:
-        """One sample of the sensors (:mod:`aimc.uav.sensors`), with the sensor faults that
-        have triggered."""
-        m = self.sensors.sample(self.signals)  # the state was checked by reset and step
-        self.faults.measure(m, self.time)
-        return m
 
     @property
     def contact_points(self) -> np.ndarray:
