@@ -713,3 +713,21 @@ def test_airframe_elevator_limits_fuzzed(limits):
 def test_airframe_refuses_elevator_limits_not_two_finite_reals(limits):
     with pytest.raises((ValueError, TypeError), match="elevator_limits"):
         Airframe(name="bad", **{**AIRFRAME, "elevator_limits": limits})
+
+
+@FUZZ
+@given(mass=st.floats(1.0, 1e4), cmq=st.floats(-500.0, 500.0, allow_subnormal=False),
+       tail_x=st.floats(-3.0, -0.3))
+def test_an_exported_parameter_file_reads_back_to_the_same_values(mass, cmq, tail_x):
+    from aimc.jsbsim.export import params_toml
+    from aimc.uav import load_params, parse_params
+
+    try:
+        params = load_params().with_values(mass={"mass": mass}, aero={"Cmq": cmq},
+                                           gear={"tail": [tail_x, 0.0, 0.11]})
+    except ValueError as exc:  # a combination the parameter file's checks refuse
+        assert "[" in str(exc)
+        return
+    again = parse_params(params_toml(params), "round trip")
+    assert again.values == params.values
+    assert np.array_equal(again.vector(), params.vector())

@@ -58,6 +58,20 @@ def test_export_writes_a_loadable_aircraft_with_its_source(params, tmp_path):
     assert fdm.load_model("my_uav")
 
 
+def test_the_export_carries_its_parameter_file(params, tmp_path):
+    from aimc.jsbsim.export import PARAMS_FILE, params_toml
+    from aimc.uav import parse_params
+
+    path = export_jsbsim(params, tmp_path, name="carried")
+    again = parse_params((path.parent / PARAMS_FILE).read_text())
+    assert np.array_equal(again.vector(), params.vector())
+    assert parse_params(params_toml(params)).values == params.values
+    # the directory alone flies with that file's design and Table 2's track
+    model = JSBSimModel(tmp_path)
+    assert model.params is not None and model.params.values == params.values
+    assert model.default_track().ground_speed == 45.0
+
+
 def test_mass_inertia_gravity_and_air_are_ours(params, exported):
     fdm = load_exported(exported)
     h = 4000.0
