@@ -458,13 +458,15 @@ def export_jsbsim(params: AircraftParams, directory, name: str = "uav200") -> Pa
 
     Examples
     --------
-    >>> import jsbsim, tempfile                                     # doctest: +SKIP
+    >>> import tempfile
+    >>> from aimc.jsbsim.model import load_fdm
     >>> from aimc.uav import load_params
     >>> root = tempfile.mkdtemp()
     >>> export_jsbsim(load_params(), root).name
     'uav200.xml'
-    >>> fdm = jsbsim.FGFDMExec(root); fdm.load_model("uav200")
-    True
+    >>> fdm = load_fdm(root, "uav200")  # jsbsim.FGFDMExec(root).load_model("uav200"), quiet
+    >>> round(fdm["metrics/Sw-sqft"] * 0.3048 ** 2, 2)  # the wing area (m²)
+    3.11
     """
     if not isinstance(params, AircraftParams):
         raise TypeError(f"params must be an AircraftParams (from aimc.uav.load_params); got "
