@@ -409,9 +409,9 @@ def _check_directory(directory) -> Path:
         raise TypeError(f"directory must be a path (str or pathlib.Path); got "
                         f"{type(directory).__name__}")
     d = Path(directory)
-    if d.exists() and not d.is_dir():
-        raise ValueError(f"directory {str(d)!r} exists and is not a directory")
     try:
+        if d.exists() and not d.is_dir():
+            raise ValueError(f"directory {str(d)!r} exists and is not a directory")
         d.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ValueError(f"directory {str(d)!r} cannot be created: {exc.strerror}") from None
@@ -423,9 +423,13 @@ def _check_directory(directory) -> Path:
 def _write(path: Path, root: ET.Element, header: str) -> None:
     ET.indent(root, space="  ")
     body = ET.tostring(root, encoding="unicode")
-    path.parent.mkdir(parents=True, exist_ok=True)
     comment = header.replace("--", "- -")
-    path.write_text(f'<?xml version="1.0"?>\n<!--\n{comment}\n-->\n{body}\n', encoding="utf-8")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(f'<?xml version="1.0"?>\n<!--\n{comment}\n-->\n{body}\n',
+                        encoding="utf-8")
+    except OSError as exc:  # a file where a folder must go, a full disk
+        raise ValueError(f"directory: cannot write {str(path)!r}: {exc.strerror}") from None
 
 
 def export_jsbsim(params: AircraftParams, directory, name: str = "uav200") -> Path:

@@ -208,7 +208,12 @@ def locate(aircraft) -> tuple[Path, str]:
         raise TypeError(f"aircraft must be a JSBSim model name or a directory; got "
                         f"{type(aircraft).__name__}")
     path = Path(aircraft)
-    if path.is_dir():
+    try:
+        is_dir = path.is_dir()
+    except (OSError, ValueError) as exc:  # a name too long for the file system, a NUL
+        raise ValueError(f"aircraft {str(aircraft)!r} cannot be a directory or a model name: "
+                         f"{exc}") from None
+    if is_dir:
         models = sorted(p.parent.name for p in path.glob("aircraft/*/*.xml")
                         if p.stem == p.parent.name)
         if len(models) != 1:
