@@ -328,6 +328,10 @@ class JSBSimModel:
         return self._trim(self._fdm if fdm is None else fdm, airspeed, gamma, altitude)
 
     def _trim(self, fdm, airspeed, gamma, altitude) -> TrimPoint:
+        # every model reset first (actuators, their hysteresis, the integrators' history), so
+        # that a trim does not depend on what the instance flew before
+        with quiet():
+            fdm.reset_to_initial_conditions(0)
         for axis in ("north", "east", "down"):
             fdm[f"atmosphere/wind-{axis}-fps"] = 0.0
         for cmd in ("elevator", "aileron", "rudder", "throttle", "pitch-trim", "roll-trim",
