@@ -332,6 +332,8 @@ class JSBSimModel:
         # that a trim does not depend on what the instance flew before
         with quiet():
             fdm.reset_to_initial_conditions(0)
+        for prop, value in INTEGRATORS.items():  # the reset restores JSBSim's defaults
+            fdm[prop] = value
         for axis in ("north", "east", "down"):
             fdm[f"atmosphere/wind-{axis}-fps"] = 0.0
         for cmd in ("elevator", "aileron", "rudder", "throttle", "pitch-trim", "roll-trim",
