@@ -731,3 +731,37 @@ def test_an_exported_parameter_file_reads_back_to_the_same_values(mass, cmq, tai
     again = parse_params(params_toml(params), "round trip")
     assert again.values == params.values
     assert np.array_equal(again.vector(), params.vector())
+
+
+@FUZZ
+@given(text=st.one_of(st.text(max_size=40), st.integers(), st.none(), st.floats()))
+def test_locate_names_an_aircraft_or_refuses_naming_it(text):
+    from aimc.jsbsim.model import locate
+
+    try:
+        root, name = locate(text)
+    except TypeError as exc:
+        assert "aircraft must be" in str(exc)
+        return
+    except ValueError as exc:
+        assert "aircraft" in str(exc)
+        return
+    assert (root / "aircraft" / name / f"{name}.xml").is_file()
+
+
+@settings(max_examples=int(25 * SCALE), deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(name=st.one_of(st.text(max_size=20), st.integers()))
+def test_export_names_are_identifiers_or_refused(name, tmp_path):
+    from aimc.jsbsim import export_jsbsim
+    from aimc.uav import load_params
+
+    try:
+        path = export_jsbsim(load_params(), tmp_path, name=name)
+    except TypeError as exc:
+        assert "name must be a str" in str(exc)
+        return
+    except ValueError as exc:
+        assert "name must be a simple identifier" in str(exc)
+        return
+    assert path == tmp_path / "aircraft" / name / f"{name}.xml" and path.is_file()
