@@ -297,6 +297,7 @@ class JSBSimModel:
         fdm["ic/terrain-elevation-ft"] = 0.0
         fdm["ic/h-sl-ft"] = geometric_height(altitude) / FT
         fdm["ic/vt-fps"] = airspeed / FT
+        fdm["ic/alpha-rad"] = 0.0  # the trim's first guess, the same whatever came before
         fdm["ic/gamma-deg"] = math.degrees(gamma)
         fdm["ic/psi-true-deg"] = math.degrees(heading)
         fdm["ic/phi-deg"] = 0.0
@@ -310,11 +311,12 @@ class JSBSimModel:
     # -- trim and linearisation ------------------------------------------------------------
     def trim(self, airspeed: float, gamma: float, altitude: float, fdm=None) -> TrimPoint:
         """JSBSim's full trim at a true airspeed (m/s), flight-path angle (rad) and height
-        (m, geopotential as ours) in still air, heading north, every command at 0 first; in
-        the model's own JSBSim instance or in ``fdm`` (one of :meth:`new_fdm`), which is left
-        at the trim. ``ctrl`` holds the deflections JSBSim trimmed to (rad) and the throttle
-        command; ``residual`` the largest of JSBSim's remaining |u̇|, |ẇ| (m/s²) and |q̇|
-        (rad/s²).
+        (m, geopotential as ours) in still air, heading north, every command at 0 first; in a
+        fresh JSBSim instance (so that no trim depends on what came before: JSBSim's trim
+        converges from the state it finds, and an actuator's hysteresis and the engine
+        remember) or in ``fdm`` (one of :meth:`new_fdm`), which is left at the trim. ``ctrl``
+        holds the deflections JSBSim trimmed to (rad) and the throttle command; ``residual``
+        the largest of JSBSim's remaining |u̇|, |ẇ| (m/s²) and |q̇| (rad/s²).
 
         Raises
         ------
@@ -325,7 +327,7 @@ class JSBSimModel:
         airspeed = _checks.positive("airspeed", airspeed)
         gamma = _checks.in_range("gamma", gamma, -math.pi / 4, math.pi / 4)
         altitude = check_height("altitude", altitude)
-        return self._trim(self._fdm if fdm is None else fdm, airspeed, gamma, altitude)
+        return self._trim(self.new_fdm() if fdm is None else fdm, airspeed, gamma, altitude)
 
     def _trim(self, fdm, airspeed, gamma, altitude) -> TrimPoint:
         # every model reset first (actuators, their hysteresis, the integrators' history), so
@@ -365,8 +367,9 @@ class JSBSimModel:
         key = (point.airspeed, point.gamma, point.altitude)
         if key in self._linear:  # FGLinearization takes seconds: once per condition
             return LinearModel(point, *self._linear[key])
-        self._trim(self._fdm, point.airspeed, point.gamma, point.altitude)
-        lin = jsbsim.FGLinearization(self._fdm)
+        fdm = self.new_fdm()
+        self._trim(fdm, point.airspeed, point.gamma, point.altitude)
+        lin = jsbsim.FGLinearization(fdm)
         A_js, B_js = np.asarray(lin.system_matrix), np.asarray(lin.input_matrix)
         names, inputs = list(lin.x_names), list(lin.u_names)
         rows = [names.index(n) for n, _ in _Z_JSBSIM]
@@ -389,7 +392,7 @@ class JSBSimModel:
             v = self.nominal["airspeed"]
             while hi is None:  # a speed that trims
                 try:
-                    self._trim(self._fdm, v, 0.0, 100.0)
+                    self._trim(self.new_fdm(), v, 0.0, 100.0)
                     hi = v
                 except ValueError:
                     v *= 1.5
@@ -399,7 +402,7 @@ class JSBSimModel:
             while hi - lo > 0.05:
                 mid = 0.5 * (lo + hi)
                 try:
-                    self._trim(self._fdm, mid, 0.0, 100.0)
+                    self._trim(self.new_fdm(), mid, 0.0, 100.0)
                     hi = mid
                 except ValueError:
                     lo = mid
