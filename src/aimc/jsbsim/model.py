@@ -36,7 +36,8 @@ so a command beyond a stop saturates there as our actuators do. The sweep also m
 actuator's hysteresis, the deflection coming down less the one going up at the same command
 (0.05 rad, 2.9°, on the c172x's elevator, modelling its cable stretch); the fleet cancels it
 with the classical backlash inverse (:class:`~aimc.jsbsim.fleet.JSBSimFleet`), without which
-the c172x's pitch loop falls into a limit cycle (±1.5 m/s of sink, a touchdown at 1.8 m/s).
+the c172x's pitch loop falls into a limit cycle (its sink swinging between −1.1 and 2.5 m/s,
+a touchdown at 1.8 m/s).
 The autopilot flies the elevator within its two stops and the aileron and rudder within the
 smaller of theirs.
 """
