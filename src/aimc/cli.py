@@ -1052,7 +1052,8 @@ def _study_jsbsim(args) -> _Section:
     cases = js.c172x_cases()
     out = args.out.path
     n = min(args.landings, js.C172X_LANDINGS)
-    turbulent, results = js.c172x_turbulence(out / "jsbsim" / "c172x-light", n=n)
+    # a folder per count: a campaign refuses fewer landings than it holds
+    turbulent, results = js.c172x_turbulence(out / "jsbsim" / f"c172x-light-{n}", n=n)
     md = ("## JSBSim: the UAV's export against our engine, and JSBSim's c172x\n\n"
           "### Trim, modes and doublets (targets 2 %, 3 %, 0.01 1/s, 5 %)\n\n"
           + markdown_table(cv["static"], digits=4)
