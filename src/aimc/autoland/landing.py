@@ -370,6 +370,15 @@ class _Recorder:
         return {k: np.array(v) for k, v in self.series.items()}
 
 
+def default_design(model, track: StandardTrack) -> AutopilotDesign:
+    """The design a landing of ``model`` (a flight model: :class:`OwnModel` or
+    :class:`~aimc.jsbsim.JSBSimModel`) flies on ``track`` unless given one: on our model of its
+    parameter file where it has one (an export flies the design of the file it came from),
+    else on the model's own trim and linearisation."""
+    params = getattr(model, "params", None)
+    return design_autopilot(model if params is None else params, track=track)
+
+
 def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none",
         seed: int = 0, batch: int | None = None, *, params: AircraftParams | None = None,
         design: AutopilotDesign | None = None, track: StandardTrack | None = None,
@@ -425,10 +434,11 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
     aircraft : str, path or JSBSimModel, optional
         With ``engine="jsbsim"``: a model shipped with JSBSim (``"c172x"``) or a directory
         written by ``aimc aircraft --export-jsbsim``; default the export of ``params``. A
-        JSBSim model without ``params`` is designed on JSBSim's own trim and linearisation
-        (:class:`~aimc.jsbsim.JSBSimModel`) and flies, by default, Table 2's heights and sink
-        rates at 1.3 × its stall speed; with ``params``, the design and the track are those of
-        the parameter file.
+        JSBSim model without a parameter file (``params``, or an export's own) is designed on
+        JSBSim's own trim and linearisation (:func:`default_design`) and flies, by default, its
+        :meth:`~aimc.jsbsim.JSBSimModel.default_track`: Table 2's heights at 1.3 × its stall
+        speed with the steep segment on a 3° glide slope; with one, the design and the track
+        are those of the parameter file.
     """
     controller = _checks.choice("controller", controller, INNER)
     engine = _checks.choice("engine", engine, ENGINES)
@@ -445,8 +455,8 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
 
         model = open_model(aircraft, params)
         params = model.params
-    track = track or (StandardTrack() if params is not None else model.default_track())
-    design = design or design_autopilot(params if params is not None else model, track=track)
+    track = track or model.default_track()
+    design = design or default_design(model, track)
     t_max = _checks.positive("t_max", t_max)
     dt = _checks.positive("dt", dt)
     N = 1 if batch is None else _checks.integer("batch", batch, minimum=1)

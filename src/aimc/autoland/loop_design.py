@@ -114,6 +114,10 @@ class OwnModel:
     def linearize(self, point: TrimPoint) -> LinearModel:
         return linearize(point, self.params)
 
+    def default_track(self) -> StandardTrack:
+        """Table 2's track."""
+        return StandardTrack()
+
 
 def flight_model(aircraft):
     """``aircraft`` as a flight model: an AircraftParams becomes :class:`OwnModel`, anything

@@ -15,6 +15,7 @@ import pyarrow as pa
 
 from .._jit import PARALLEL_BATCH
 from ..autoland import design_autopilot, fly
+from ..autoland.landing import default_design
 from ..uav.faults import parse_faults
 from .seeds import landing_seeds, sampled_winds
 from .spec import CampaignSpec, Cell
@@ -30,8 +31,8 @@ _DESIGNS: dict[str, tuple] = {}  # per worker process: aircraft text hash → (p
 
 def _design(spec: CampaignSpec, engine: str = "aimc"):
     """(params, design, aircraft) of the cells of ``engine``: our design of the spec's aircraft,
-    or, for a ``jsbsim_aircraft``, no params and the design on JSBSim's model of it (once per
-    process each)."""
+    or, for a ``jsbsim_aircraft``, no params and that aircraft's design
+    (:func:`~aimc.autoland.landing.default_design`), once per process each."""
     jsbsim_model = spec.jsbsim_aircraft if engine == "jsbsim" else None
     key = (hashlib.sha256(spec.aircraft_text.encode()).hexdigest(), jsbsim_model)
     if key not in _DESIGNS:
@@ -41,10 +42,8 @@ def _design(spec: CampaignSpec, engine: str = "aimc"):
         else:
             from ..jsbsim import open_model
 
-            model = open_model(jsbsim_model)  # an export brings its parameter file
-            source = model if model.params is None else model.params
-            _DESIGNS[key] = (None, design_autopilot(source, track=model.default_track()),
-                             jsbsim_model)
+            model = open_model(jsbsim_model)
+            _DESIGNS[key] = (None, default_design(model, model.default_track()), jsbsim_model)
     return _DESIGNS[key]
 
 

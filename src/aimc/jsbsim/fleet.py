@@ -9,9 +9,10 @@ deflections through the command mapping of :mod:`aimc.jsbsim.model` and the thro
 autopilot, the sensors and the touchdown watch do not know which engine flies.
 
 * ``reset(state)`` places each member with JSBSim's initial conditions (position, heading,
-  pitch and roll, airspeed, flight-path angle from the state's velocity less the mean wind)
-  and trims it there with JSBSim's own trim (``do_trim(1)``) in its mean wind, so a landing
-  starts in steady flight on JSBSim's model rather than on ours;
+  roll, airspeed and flight-path angle from the state's velocity less the mean wind), trims it
+  there with JSBSim's own trim (``do_trim(1)``, which trims in still air) and starts it again
+  moving with the mean wind, so a landing starts in steady flight on JSBSim's model rather
+  than on ours;
 * ``step(commands)`` maps the six commands (elevator, aileron, rudder in rad, throttle 0–1,
   brake 0–1, nose-wheel steering in rad) to JSBSim's normalised ones and runs one step. A
   surface whose actuator has hysteresis (:class:`~aimc.jsbsim.model.SurfaceMap`) is commanded
@@ -150,7 +151,8 @@ class JSBSimFleet(Readings):
     def reset(self, state) -> None:
         """Place and trim the members (``state`` (17,) for all or (N, 17)): JSBSim's initial
         condition at the state's position, heading, airspeed relative to the mean wind and
-        flight-path angle, then its full trim in that wind.
+        flight-path angle, its full trim there (in still air), then the trimmed member moving
+        with the mean wind.
 
         Raises
         ------
@@ -376,7 +378,6 @@ class JSBSimFleet(Readings):
             true_signals(self.X, self._air[:, 0].copy(), self._true)
             self._observed = True
         return self._true
-
 
     @property
     def contact_points(self) -> np.ndarray:
