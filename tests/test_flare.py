@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 
 from aimc.autoland import Autopilot, design_autopilot, fly, touchdown_metrics
-from aimc.autoland.flare import Flare
+from aimc.autoland.flare import Flare, height_sink
 from aimc.autoland.runway import Runway
 from aimc.campaigns.statistics import wilson_interval
 from aimc.cli import main
 from aimc.experiments import flare_study
 from aimc.uav import load_params, pitch_limits, tip_over_angle
 from aimc.uav.dynamics import X_PD, X_PN, X_Q0, X_Q3, X_U, X_W, euler_to_quaternion
+from aimc.uav.faults import AltimeterDropout
 
 WINDS = {"calm": (0.0, 0.0, 0.0), "windward": (6.0, 10.0, 0.0), "headwind": (-6.0, -10.0, 0.0)}
 
@@ -64,11 +65,28 @@ def test_duration_reaches_the_runway():
                                                                        rel=1e-9)
 
 
+def test_height_law_command_by_hand():
+    # s_td + (s₀ − s_td) h/h_f, clipped to h in [0, h_f]; a start below s_td holds s_td
+    assert height_sink(0.5, 1.0, 0.9, 0.25) == pytest.approx(0.25 + 0.65 * 0.5)
+    assert height_sink(1.7, 1.0, 0.9, 0.25) == pytest.approx(0.9)
+    assert height_sink(-0.1, 1.0, 0.9, 0.25) == pytest.approx(0.25)
+    assert height_sink(0.5, 1.0, 0.1, 0.25) == pytest.approx(0.25)
+    # flown exactly it is the exponential ḣ = −s_td − (s₀ − s_td) h/h_f: from h_f = 1 m at
+    # s₀ = 0.5 m/s with s_td = 0.25 it reaches the runway after 4 ln 2 s at s_td
+    t, h = 0.0, 1.0
+    while h > 0.0:
+        h -= 1e-5 * height_sink(h, 1.0, 0.5, 0.25)
+        t += 1e-5
+    assert t == pytest.approx(4.0 * math.log(2.0), rel=1e-4)
+
+
 @pytest.mark.parametrize("key, value", [
     ("min_height", 0.0), ("min_height", -1.0), ("max_height", 0.5), ("time_constant", 0.0),
     ("sink_target", 0.0), ("throttle_time", -1.0), ("min_airspeed", 0.9),
     ("sink_crossover", 0.0), ("sink_filter", -0.1), ("derotation_time", 0.0),
-    ("time_constant", math.nan), ("sink_target", "fast")])
+    ("time_constant", math.nan), ("sink_target", "fast"), ("law", "space"), ("law", 1),
+    ("altimeter_blend", -1.0), ("altimeter_blend", 51.0), ("attitude_blend", math.inf),
+    ("sink_schedule", 1)])
 def test_bad_flare_settings_name_the_setting(key, value):
     with pytest.raises((ValueError, TypeError), match=key):
         Flare(**{key: value})
@@ -110,6 +128,49 @@ def test_flare_on_the_linear_model_matches_the_nonlinear_flight(design):
     # and both below the command flown exactly (the loop lags it)
     assert predicted.duration < design.flare.duration(0.5)
     assert abs(m["x"]) <= 5.0
+
+
+def test_height_law_on_the_linear_model_matches_the_nonlinear_flight():
+    """The height law's placement (its command closed on the linear model's height) against
+    the 6-DOF flight in still air without sensor noise."""
+    design = design_autopilot(flare=Flare(law="height"))
+    res = fly("aimc", design=design, seed=0, sensor_noise=False)
+    s, m = res.series, res.metrics[0]
+    start = int(np.argmax(s["flaring"][:, 0]))
+    touch = int(np.argmax(s["wow"][:, 0]))
+    predicted = design.flare_touchdown
+    assert (touch - start) * design.dt == pytest.approx(predicted.duration, rel=0.1)
+    assert m["sink_rate"] == pytest.approx(predicted.sink_rate, abs=0.03)
+    # exactly flown the command would reach the runway after 4 ln 2 s at s_td: the loop's lag
+    # brings it down sooner and faster
+    assert predicted.duration < 4.0 * math.log(2.0)
+    assert predicted.sink_rate > design.flare.sink_target
+    assert abs(m["x"]) <= 5.0
+
+
+def test_airspeed_schedule_gathers_the_touchdowns_of_the_three_winds():
+    """Without sensor noise, Table 3's three winds: the touchdown points spread over 8.8 m
+    without the schedule (the tailwind's 40 m/s airspeed gets less climb per pitch, the
+    headwind's 52 m/s more) and over 2.7 m with it."""
+    spread = {}
+    for schedule in (False, True):
+        d = design_autopilot(flare=Flare(sink_schedule=schedule))
+        x = [fly("aimc", w, design=d, seed=0, record=False, sensor_noise=False).metrics[0]["x"]
+             for w in WINDS.values()]
+        spread[schedule] = max(x) - min(x)
+    assert spread[True] < 0.5 * spread[False]
+
+
+def test_an_altimeter_drop_out_in_the_flare_is_flown_through():
+    """The altimeter holds its reading for 1 s from 2 m: the height estimate runs on the
+    vertical velocity meanwhile, and the landing is the one without the fault (with the raw
+    altimeter it was 50 m short)."""
+    design = design_autopilot()
+    clean = fly("aimc", design=design, seed=0, record=False, sensor_noise=False).metrics[0]
+    held = fly("aimc", design=design, seed=0, record=False, sensor_noise=False,
+               faults=[AltimeterDropout(1.0, at_height=2.0)]).metrics[0]
+    assert held["x"] == pytest.approx(clean["x"], abs=1.0)
+    assert held["sink_rate"] == pytest.approx(clean["sink_rate"], abs=0.02)
 
 
 def test_pitch_band_from_the_gear(design):

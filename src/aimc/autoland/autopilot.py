@@ -65,7 +65,8 @@ from ..uav.dynamics import (
     N_CMD,
 )
 from ..uav.gear import pitch_limits
-from .flare import decayed_sink, flare_height
+from .flare import decayed_sink, flare_height, height_sink
+from .fusion import blend_height, blend_pitch
 from .loop_design import ROLL_WN, AutopilotDesign, landing_condition
 from .track import StandardTrack, track_height
 
@@ -124,15 +125,16 @@ def wheel_height(h, theta, phi, main_x, main_z):
     """Height (m) of the main wheels, at (main_x, main_z) in body axes (m), from the height h
     (m) of the centre of gravity, the pitch and the bank (rad): a ufunc that compiled kernels
     call too (:meth:`Autopilot.wheel_height`)."""
-    return h - main_x * np.sin(theta) - main_z * np.cos(theta) * np.cos(phi)
+    return h + main_x * np.sin(theta) - main_z * np.cos(theta) * np.cos(phi)
 
 
 # Rows of the autopilot's per-member state (Autopilot._state) and of its scratch rows passed
 # from the first kernel to the second.
 (_T_FLARE, _FLARE_HEIGHT, _SINK0, _THR0, _THR, _SINK_CMD, _SINK_F, _T_GROUND, _THETA_TOUCH,
  _R_LOW, _Q_CMD, _THETA_CMD, _STOP_TIME,
- _SEG_FF, _HEIGHT_OUT, _PITCH_OUT, _THETA_AIR, _THR_AIR, _H_MEAS) = range(19)
-_N_ROWS = 19
+ _SEG_FF, _HEIGHT_OUT, _PITCH_OUT, _THETA_AIR, _THR_AIR, _H_MEAS, _H_NEXT, _AGL_LAST,
+ _THETA_EST) = range(22)
+_N_ROWS = 22
 # The PIDs in the tuples the kernels take.
 _HEIGHT, _PITCH, _SINK, _SPEED = range(4)
 _CROSS, _COURSE, _ROLL, _ROLL_GROUND = range(4)
@@ -140,7 +142,8 @@ _CROSS, _COURSE, _ROLL, _ROLL_GROUND = range(4)
 (_L_DT, _L_SHIFT, _L_ARRIVAL, _L_SHALLOW_START, _L_FF_LEVEL, _L_FF_STEEP, _L_FF_SHALLOW,
  _L_MAIN_X, _L_MAIN_Z, _L_K_SINK, _L_THR_FF, _L_GROUND_SPEED, _L_DEROTATION, _L_K_PITCH_RATE,
  _L_FLARE, _L_WAKE, _L_SINK_A, _L_FL_MIN, _L_FL_MAX, _L_FL_TAU, _L_FL_TARGET, _L_SINK_FF,
- _L_PITCH_LO, _L_PITCH_HI, _L_THROTTLE_TIME, _L_V_MIN) = range(26)
+ _L_PITCH_LO, _L_PITCH_HI, _L_THROTTLE_TIME, _L_V_MIN, _L_HEIGHT_LAW, _L_ALT_BLEND,
+ _L_ATT_BLEND, _L_V_SCHEDULE) = range(30)
 # Entries of the commands kernel's constants (Autopilot._cmd).
 (_C_DT, _C_U_LO, _C_U_HI, _C_ANTI_WINDUP, _C_K_PITCH_RATE, _C_K_SINK, _C_RELEASE,
  _C_ELEVATOR_FF, _C_V_LAND, _C_AILERON, _C_WASHOUT, _C_YAW_DAMPER, _C_RUDDER, _C_STEER) = range(14)
@@ -148,7 +151,7 @@ _CROSS, _COURSE, _ROLL, _ROLL_GROUND = range(4)
 
 @njit(cache=True)
 def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, theta, phi, vd,
-                  ground_speed, airspeed, q, decay, pids):
+                  ground_speed, airspeed, q, r, decay, pids):
     """The longitudinal loops of :meth:`Autopilot.step` down to the pitch-rate command, for
     every member: the touchdown bookkeeping, the height and speed loops, the flare (with
     ``decay`` = e^{−t/τ_f} of each member's flare time this period, computed by numpy), the
@@ -159,30 +162,43 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
     N = north.shape[0]
     flare = c[_L_FLARE] > 0.0
     for m in range(N):
+        th, sink_m, h = theta[m], vd[m], height[m]
+        if flare:
+            # the flare's sensor fusion (:mod:`aimc.autoland.fusion`): the pitch, the wheels'
+            # height (the altimeter's, within its range) and the sink rate, each blended with
+            # the rate that integrates to it
+            th = st[_THETA_EST, m] = blend_pitch(st[_THETA_EST, m], theta[m], q[m], r[m],
+                                                 phi[m], c[_L_ATT_BLEND], dt)
+            h_agl, sink_m, st[_H_NEXT, m] = blend_height(st[_H_NEXT, m], agl[m],
+                                                         st[_AGL_LAST, m], vd[m],
+                                                         c[_L_ALT_BLEND], dt)
+            st[_AGL_LAST, m] = agl[m]
+            if np.isfinite(h_agl):
+                h = h_agl
+            st[_SINK_F, m] += c[_L_SINK_A] * (sink_m - st[_SINK_F, m])
+        else:
+            st[_THETA_EST, m] = th
         if wow[m] and not on_ground[m]:
-            st[_THETA_TOUCH, m] = theta[m]
+            st[_THETA_TOUCH, m] = th
         on_ground[m] = on_ground[m] or wow[m]
         st[_T_GROUND, m] = st[_T_GROUND, m] + dt if on_ground[m] else 0.0
         x = north[m] + c[_L_SHIFT]  # along the track
         h_track = track_height(x, track[0], track[1], track[2], track[3], track[4])
         seg_ff = (c[_L_FF_LEVEL] if x < c[_L_ARRIVAL] else
                   (c[_L_FF_STEEP] if x < c[_L_SHALLOW_START] else c[_L_FF_SHALLOW]))
-        h = height[m]
-        if flare and np.isfinite(agl[m]):
-            h = agl[m]
-        h_meas = wheel_height(h, theta[m], phi[m], c[_L_MAIN_X], c[_L_MAIN_Z])
+        h_meas = wheel_height(h, th, phi[m], c[_L_MAIN_X], c[_L_MAIN_Z])
         S, prm = pids[_HEIGHT]
         height_out = pid_sample(S, prm, m, h_track, h_meas)
         st[_SEG_FF, m] = seg_ff
         st[_HEIGHT_OUT, m] = height_out
         st[_H_MEAS, m] = h_meas
-        # −kp td dh/dt, dh/dt = −vd
-        st[_THETA_AIR, m] = seg_ff + height_out + c[_L_K_SINK] * vd[m]
+        # −kp td dh/dt, dh/dt = −vd (with the flare: the blended sink, low-passed)
+        st[_THETA_AIR, m] = seg_ff + height_out + c[_L_K_SINK] * (st[_SINK_F, m] if flare
+                                                                  else vd[m])
         v_meas = ground_speed[m] if not on_ground[m] else c[_L_GROUND_SPEED]
         S, prm = pids[_SPEED]
         st[_THR_AIR, m] = c[_L_THR_FF] + pid_sample(S, prm, m, c[_L_GROUND_SPEED], v_meas)
         if flare:
-            st[_SINK_F, m] += c[_L_SINK_A] * (vd[m] - st[_SINK_F, m])
             st[_SINK_CMD, m] = st[_SINK_F, m]
     for m in range(N):
         air = not on_ground[m]
@@ -206,13 +222,20 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
             st[_T_FLARE, m] = st[_T_FLARE, m] + dt if flaring[m] else 0.0
             t = st[_T_FLARE, m] - dt  # 0 in the period the flare starts
             if flaring[m]:
-                st[_SINK_CMD, m] = decayed_sink(st[_SINK0, m], c[_L_FL_TARGET], decay[m])
+                st[_SINK_CMD, m] = (
+                    height_sink(h, st[_FLARE_HEIGHT, m], st[_SINK0, m], c[_L_FL_TARGET])
+                    if c[_L_HEIGHT_LAW] > 0.0 else
+                    decayed_sink(st[_SINK0, m], c[_L_FL_TARGET], decay[m]))
+            # the airspeed schedule: the climb per pitch command is about the airspeed
+            g = 1.0
+            if c[_L_V_SCHEDULE] > 0.0:
+                g = _limit(c[_L_V_SCHEDULE] / np.maximum(airspeed[m], 1.0), 0.5, 2.0)
             S, prm = pids[_SINK]
-            theta_sink = pid_sample(S, prm, m, -st[_SINK_CMD, m], -sink)
+            theta_sink = pid_sample(S, prm, m, -g * st[_SINK_CMD, m], -g * sink)
             th = theta_sink if flaring[m] else theta_air
             pid_applied(S, m, th)
             if flaring[m]:
-                th = _limit(th + c[_L_SINK_FF] * (st[_SINK0, m] - st[_SINK_CMD, m]),
+                th = _limit(th + g * c[_L_SINK_FF] * (st[_SINK0, m] - st[_SINK_CMD, m]),
                             c[_L_PITCH_LO], c[_L_PITCH_HI])
             retard = 0.0
             if c[_L_THROTTLE_TIME] > 0:
@@ -228,7 +251,7 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
         theta_cmd = _limit(theta_air if air else theta_ground, THETA_LIMITS[0], THETA_LIMITS[1])
         st[_THETA_CMD, m] = theta_cmd
         S, prm = pids[_PITCH]
-        pitch_out = pid_sample(S, prm, m, theta_cmd, theta[m])
+        pitch_out = pid_sample(S, prm, m, theta_cmd, st[_THETA_EST, m])
         st[_PITCH_OUT, m] = pitch_out
         st[_Q_CMD, m] = _limit(pitch_out - c[_L_K_PITCH_RATE] * q[m], -Q_MAX, Q_MAX)
 
@@ -431,6 +454,7 @@ class Autopilot:
         self.t_flare = st[_T_FLARE]
         self.flare_height = st[_FLARE_HEIGHT]
         self.flare_height[:] = np.nan
+        st[[_H_NEXT, _AGL_LAST, _THETA_EST]] = np.nan  # the fusion's filters start on a reading
         self._sink0, self._thr0, self._thr = st[_SINK0], st[_THR0], st[_THR]
         self._thr[:] = self.throttle_ff
         self.sink_cmd = st[_SINK_CMD]
@@ -445,7 +469,7 @@ class Autopilot:
         if fl is not None:
             self._sink_a = self.dt / (fl.sink_filter + self.dt)
         track = self.track
-        lon = np.zeros(26)
+        lon = np.zeros(30)
         lon[[_L_DT, _L_SHIFT, _L_ARRIVAL, _L_SHALLOW_START, _L_FF_LEVEL, _L_FF_STEEP,
              _L_FF_SHALLOW, _L_MAIN_X, _L_MAIN_Z, _L_K_SINK, _L_THR_FF, _L_GROUND_SPEED,
              _L_DEROTATION, _L_K_PITCH_RATE]] = [
@@ -455,10 +479,13 @@ class Autopilot:
             self.k_pitch_rate]
         if fl is not None:
             lon[[_L_FLARE, _L_WAKE, _L_SINK_A, _L_FL_MIN, _L_FL_MAX, _L_FL_TAU, _L_FL_TARGET,
-                 _L_SINK_FF, _L_PITCH_LO, _L_PITCH_HI, _L_THROTTLE_TIME, _L_V_MIN]] = [
+                 _L_SINK_FF, _L_PITCH_LO, _L_PITCH_HI, _L_THROTTLE_TIME, _L_V_MIN, _L_HEIGHT_LAW,
+                 _L_ALT_BLEND, _L_ATT_BLEND, _L_V_SCHEDULE]] = [
                 1.0, fl.max_height + FLARE_WAKE, self._sink_a, fl.min_height, fl.max_height,
                 fl.time_constant, fl.sink_target, self.design.sink_feed_forward,
-                self.flare_pitch[0], self.flare_pitch[1], fl.throttle_time, self._v_min]
+                self.flare_pitch[0], self.flare_pitch[1], fl.throttle_time, self._v_min,
+                float(fl.law == "height"), fl.altimeter_blend, fl.attitude_blend,
+                self._v_land if fl.sink_schedule else 0.0]
         self._lon = lon
         cmd = np.zeros(14)
         cmd[:] = [self.dt, self._u_lo, self._u_hi, float(self.anti_windup), self.k_pitch_rate,
@@ -505,7 +532,7 @@ class Autopilot:
             decay = self._ones
         _longitudinal(self._lon, self._track, self._state, self.flaring, self.on_ground,
                       np.ascontiguousarray(wow), m["north"], m["height"], m["agl"], m["theta"],
-                      m["phi"], m["vd"], m["ground_speed"], m["airspeed"], m["q"], decay,
+                      m["phi"], m["vd"], m["ground_speed"], m["airspeed"], m["q"], m["r"], decay,
                       longitudinal)
         u = self.inner.advance(self.q_cmd, m["q"])
         lateral = (self.cross.arrays, self.course.arrays, self.roll.arrays,

@@ -75,6 +75,8 @@ from .. import _checks
 
 #: The largest sink rate (m/s, in magnitude) that :meth:`Flare.duration` takes.
 MAX_SINK = 340.0
+#: The largest crossover (rad/s) of the flare's complementary filters.
+MAX_BLEND = 50.0
 
 
 @vectorize(["float64(float64, float64, float64, float64)"], cache=True)
@@ -89,6 +91,20 @@ def decayed_sink(sink0, sink_target, decay):
     """s_cmd = s_td + (s₀ − s_td) · decay (m/s), decay = e^{−t/τ_f} (:meth:`Flare.decay`):
     :meth:`Flare.sink_command`, a ufunc that compiled kernels call too."""
     return sink_target + (sink0 - sink_target) * decay
+
+
+@vectorize(["float64(float64, float64, float64, float64)"], cache=True)
+def height_sink(height, flare_height, sink0, sink_target):
+    """s_cmd = s_td + max(s₀ − s_td, 0) · clip(h / h_f, 0, 1) (m/s) at the wheels' height
+    ``height`` h (m) in a flare that began at ``flare_height`` h_f with the sink ``sink0`` s₀:
+    the command of the height law (:attr:`Flare.law`), a ufunc that compiled kernels call
+    too."""
+    frac = np.minimum(np.maximum(height / flare_height, 0.0), 1.0)
+    return sink_target + np.maximum(sink0 - sink_target, 0.0) * frac
+
+
+#: The flare's laws (:attr:`Flare.law`).
+LAWS = ("time", "height")
 
 
 @dataclass(frozen=True)
@@ -117,6 +133,23 @@ class Flare:
         Seconds (in (0, 60]) over which the pitch command comes down to the ground attitude
         after touchdown (Table 2's track without the flare keeps
         :data:`~aimc.autoland.autopilot.GROUND_PITCH_RAMP`).
+    law : {"time", "height"}
+        ``"time"``: the sink command decays in time, s_cmd(t) above. ``"height"``: it falls
+        with the wheels' measured height, s_cmd = s_td + (s₀ − s_td) h / h_f (clipped to
+        [s_td, s₀]; :func:`height_sink`), which flown exactly is the same exponential in time
+        with the time constant h_f / (s₀ − s_td), reaching s_td at the touchdown.
+    altimeter_blend : float
+        Crossover k (rad/s, in [0, 50]) of the complementary filter that blends the altimeter
+        with the vertical velocity into the height and the sink rate the autopilot flies with
+        the flare (:mod:`aimc.autoland.fusion`); 0: the raw altimeter and vertical velocity.
+    attitude_blend : float
+        Crossover k (rad/s, in [0, 50]) of the complementary filter that blends the pitch
+        measurement with the gyros into the pitch the pitch loop flies with the flare; 0: the
+        raw pitch.
+    sink_schedule : bool
+        Schedule the sink-rate loop (its PI and feed-forward) with the airspeed, × V_land / V
+        with V the measured airspeed (clipped to [0.5, 2]): its model, the climb rate per
+        pitch command, is about the airspeed.
     """
 
     min_height: float = 1.0
@@ -128,6 +161,10 @@ class Flare:
     sink_crossover: float = 0.5
     sink_filter: float = 0.1
     derotation_time: float = 0.15
+    law: str = "time"
+    altimeter_blend: float = 5.0
+    attitude_blend: float = 1.0
+    sink_schedule: bool = True
 
     def __post_init__(self):
         _checks.in_range("min_height", self.min_height, 0.0, 100.0, low_open=True)
@@ -142,6 +179,10 @@ class Flare:
         _checks.in_range("sink_crossover", self.sink_crossover, 0.0, 100.0, low_open=True)
         _checks.in_range("sink_filter", self.sink_filter, 0.0, 60.0)
         _checks.in_range("derotation_time", self.derotation_time, 0.0, 60.0, low_open=True)
+        _checks.choice("law", self.law, LAWS)
+        _checks.in_range("altimeter_blend", self.altimeter_blend, 0.0, MAX_BLEND)
+        _checks.in_range("attitude_blend", self.attitude_blend, 0.0, MAX_BLEND)
+        _checks.boolean("sink_schedule", self.sink_schedule)
 
     def height(self, sink):
         """The flare height h_f = min(h_max, max(h_min, τ_f · sink)) (m) at a sink rate (m/s,

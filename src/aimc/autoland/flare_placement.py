@@ -70,16 +70,30 @@ def flare_touchdown(A: np.ndarray, B: np.ndarray, *, elevator_tau: float, engine
         control.summing_junction(inputs=["hdc", "-hdf"], output="es", name="sink_error"),
         control.summing_junction(inputs=["thpi", "thff"], output="thc", name="theta_cmd"),
     ]
-    loop = control.interconnect(parts, inputs=["hdc", "thff", "thr"], outputs=["hd"])
     t = np.arange(0.0, HORIZON, STEP)
-    s_cmd = flare.sink_command(t, sink0)
+    h0 = float(flare.height(sink0))
     retard = (np.minimum(t / flare.throttle_time, 1.0) if flare.throttle_time > 0
               else np.ones_like(t))
-    inputs = np.vstack([sink0 - s_cmd,  # the change of the ḣ command
-                        sink_feed_forward * (sink0 - s_cmd),
-                        -throttle0 * retard])
+    if flare.law == "height":
+        # s₀ − s_cmd = (s₀ − s_td)(1 − h/h_f) with h = h_f − s₀ t + ∫δḣ: a ramp less a gain on
+        # the integral of the climb's change (the clip to [s_td, s₀] is not modelled)
+        gain = max(sink0 - flare.sink_target, 0.0) / h0
+        parts += [
+            _named(control.tf([1.0], [1.0, 0.0]), "hd", "hint", "height"),
+            _named(control.tf([gain], [1.0]), "hint", "hfb", "height_gain"),
+            _named(control.tf([sink_feed_forward], [1.0]), "dcmd", "thff", "feed_forward"),
+            control.summing_junction(inputs=["ramp", "-hfb"], output="dcmd", name="command"),
+            control.summing_junction(inputs=["dcmd"], output="hdc", name="climb_command"),
+        ]
+        loop = control.interconnect(parts, inputs=["ramp", "thr"], outputs=["hd"])
+        inputs = np.vstack([gain * sink0 * t, -throttle0 * retard])
+    else:
+        loop = control.interconnect(parts, inputs=["hdc", "thff", "thr"], outputs=["hd"])
+        s_cmd = flare.sink_command(t, sink0)
+        inputs = np.vstack([sink0 - s_cmd,  # the change of the ḣ command
+                            sink_feed_forward * (sink0 - s_cmd),
+                            -throttle0 * retard])
     climb = -sink0 + np.ravel(control.forced_response(loop, t, inputs).outputs)
-    h0 = float(flare.height(sink0))
     h = h0 + np.concatenate([[0.0], np.cumsum(0.5 * (climb[1:] + climb[:-1]) * STEP)])
     below = np.flatnonzero(h <= 0.0)
     if below.size == 0:
