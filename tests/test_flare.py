@@ -149,16 +149,16 @@ def test_height_law_on_the_linear_model_matches_the_nonlinear_flight():
 
 
 def test_airspeed_schedule_gathers_the_touchdowns_of_the_three_winds():
-    """Without sensor noise, Table 3's three winds: the touchdown points spread over 8.8 m
+    """Without sensor noise, Table 3's three winds: the touchdown points spread over 6.1 m
     without the schedule (the tailwind's 40 m/s airspeed gets less climb per pitch, the
-    headwind's 52 m/s more) and over 2.7 m with it."""
+    headwind's 52 m/s more) and over 0.6 m with it."""
     spread = {}
     for schedule in (False, True):
         d = design_autopilot(flare=Flare(sink_schedule=schedule))
         x = [fly("aimc", w, design=d, seed=0, record=False, sensor_noise=False).metrics[0]["x"]
              for w in WINDS.values()]
         spread[schedule] = max(x) - min(x)
-    assert spread[True] < 0.5 * spread[False]
+    assert spread[True] < 0.25 * spread[False] and spread[True] < 1.5
 
 
 def test_an_altimeter_drop_out_in_the_flare_is_flown_through():
@@ -183,6 +183,24 @@ def test_pitch_band_from_the_gear(design):
     assert flare_study.pitch_band() == pytest.approx(
         (0.0, math.degrees(math.atan(0.44 / 2.15)) - 2.0))
     assert pitch_limits()[1] == pytest.approx(math.atan(0.44 / 2.15))
+
+
+@pytest.mark.parametrize("theta_deg, phi", [(-5.0, 0.0), (0.0, 0.0), (3.0, 0.0), (8.0, 0.2),
+                                             (3.0, -0.4)])
+def test_the_autopilots_wheel_height_is_the_rotated_contact_point(theta_deg, phi):
+    """The main wheels' height the autopilot flies, from the c.g.'s height and the attitude,
+    against the body point (x, 0, z) rotated into NED by the flight model's rotation matrix:
+    nose up lowers the wheels behind the c.g."""
+    from aimc.autoland.autopilot import wheel_height
+    from aimc.uav.dynamics import dcm
+
+    x, _, z = (float(v) for v in load_params()["gear"]["left_main"])
+    theta = math.radians(theta_deg)
+    R = np.array(dcm(*euler_to_quaternion(phi, theta, 0.3))).reshape(3, 3)
+    down = (R @ np.array([x, 0.0, z]))[2]
+    assert wheel_height(10.0, theta, phi, x, z) == pytest.approx(10.0 - down, abs=1e-12)
+    if theta_deg > 0:
+        assert wheel_height(10.0, theta, phi, x, z) < wheel_height(10.0, 0.0, phi, x, z)
 
 
 def test_tip_over_angle_by_hand():
@@ -220,12 +238,13 @@ def test_flare_lowers_the_still_air_touchdown_sink(design, still_air):
 
 
 def test_no_flare_flies_the_paper_track_as_before(design):
-    """``flare=False`` at seed 0: the touchdown numbers of Table 2's track before the flare
-    existed (x, sink, pitch to 1e-6), as rounded by the per-member parameter vectors of the
-    flight model (the faults' change moved them by at most 1.7e-3 m and 1.3e-4 m/s: the design's
-    finite differences round differently)."""
-    before = {"calm": (-1.590140, 0.462954), "windward": (-3.346932, 0.451778),
-              "headwind": (-0.039806, 0.504949)}
+    """``flare=False`` at seed 0: the touchdown numbers of Table 2's track (x, sink to 1e-6),
+    pinned so that a change of the flare cannot move the paper's track. They moved once, when
+    the autopilot's main-wheel height took the gear's x term with its right sign (nose up
+    lowers the wheels behind the c.g.): from (−1.590140, 0.462954), (−3.346932, 0.451778) and
+    (−0.039806, 0.504949), the wheels having been flown 1–3 cm low."""
+    before = {"calm": (0.383933, 0.474956), "windward": (-0.089377, 0.460106),
+              "headwind": (0.820708, 0.503880)}
     for wind, (x, sink) in before.items():
         m = fly("aimc", WINDS[wind], design=design, seed=0, record=False,
                 flare=False).metrics[0]
@@ -306,7 +325,7 @@ def test_landing_json_has_the_flare_fields(capsys):
     assert main(["landing", "--no-flare", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["flare"] is False and out["flare_height"] is None
-    assert out["x"] == pytest.approx(-1.590140, abs=1e-6)
+    assert out["x"] == pytest.approx(0.383933, abs=1e-6)  # as fly(..., flare=False), above
 
 
 def test_landing_crab_in_a_crosswind(capsys):

@@ -251,7 +251,7 @@ def test_a_landing_without_a_tail_strike_is_unchanged():
 
     m = fly("aimc", (0.0, 0.0, 0.0), design=design_autopilot(), seed=0, record=False,
             flare=False).metrics[0]
-    # Table 3's AIMC landing in calm air, as flown before the tail and the altimeter existed
-    # (rounded as by the per-member parameter vectors, tests/test_flare.py)
-    assert m["x"] == pytest.approx(-1.590140, abs=1e-6)
-    assert m["sink_rate"] == pytest.approx(0.462954, abs=1e-6)
+    # Table 3's AIMC landing in calm air: the tail and the altimeter do not move it (the
+    # numbers are test_flare.py's pin of the paper's track, with the wheel height's sign fixed)
+    assert m["x"] == pytest.approx(0.383933, abs=1e-6)
+    assert m["sink_rate"] == pytest.approx(0.474956, abs=1e-6)

@@ -60,6 +60,23 @@ the numbers measured are in ``docs/flare.md``):
   attitude in this time (Table 2's track keeps 0.5 s). Landing slower and softer, the aircraft
   keeps more of its lift at touchdown, and with 0.5 s 10–13 % of the light-turbulence
   landings left the runway again by more than 5 cm; with 0.15 s 0.5–1 %.
+* ``law`` = ``"time"``: the command above. The height law (``"height"``, :func:`height_sink`)
+  ties the command to the measured height instead, which pins the touchdown point better and
+  lands softer in still air but harder in turbulence, where a gust that lifts the aircraft
+  asks for more sink after it (1,000 AIMC landings a cell, ``docs/flare.md``).
+* ``altimeter_blend`` = 5 rad/s and ``attitude_blend`` = 1 rad/s: the crossovers of the flare's
+  complementary filters (:mod:`aimc.autoland.fusion`), each the steady-state Kalman gain
+  σ_rate / σ_level of the shipped sensors (0.1 m/s on the vertical velocity against 0.02 m on
+  the altimeter; 0.002 rad/s on the gyro against 0.002 rad on the pitch). With the raw signals
+  the vertical velocity's noise, through the height loop's rate term, set the touchdown point's
+  scatter (σ 5.4 m in still air, 2.5 m with a noise-free vertical velocity) and the pitch's
+  noise half the touchdown sink's (σ 0.035 m/s, 0.020 without it); a held altimeter reading
+  (a drop-out) is flown through on the vertical velocity.
+* ``sink_schedule`` = True: the sink-rate loop's model, the climb rate per pitch command, is
+  about the airspeed, so its gain is scheduled by V_land / V. In Table 3's winds without noise
+  the touchdowns spread over 6.1 m without it (the tailwind's 40 m/s airspeed lands short, the
+  headwind's 52 m/s long) and over 0.6 m with it; (V_land / V)² overcorrects (6.2 m, the
+  other way round).
 """
 
 from __future__ import annotations
