@@ -115,6 +115,24 @@ def test_sink_loop_margins_on_the_linear_model(design):
         design.loop_models["climb"](1j / design.flare.time_constant)) == pytest.approx(1.0)
 
 
+def test_height_loop_keeps_its_margins_with_the_filtered_rate_term(design):
+    """With the flare the height loop's rate term acts on the blended sink low-passed by
+    ``sink_filter`` (0.1 s): on the design's loop model (python-control) the gain margin falls
+    from 6.0 to 3.6 and the phase margin stays at 34–35°."""
+    g, P = design.height, design.loop_models["height"]
+    pi = control.tf([g.kp * g.ti, g.kp], [g.ti, 0.0])
+
+    def margins(tau):
+        gm, pm, *_ = control.stability_margins((pi + control.tf([g.kp * g.td, 0.0],
+                                                                [tau, 1.0])) * P)
+        return gm, pm
+
+    gm0, pm0 = margins(design.dt)
+    gm, pm = margins(design.flare.sink_filter)
+    assert gm > 3.0 and abs(pm - pm0) < 3.0 and pm > 30.0
+    assert gm < gm0  # the lag costs gain margin, not phase
+
+
 def test_flare_on_the_linear_model_matches_the_nonlinear_flight(design):
     """The placement's linear flare against the 6-DOF model flying it in still air without
     sensor noise: the time from the flare's start to touchdown and the sink then."""
@@ -215,13 +233,13 @@ def test_tip_over_angle_by_hand():
 def test_still_air_flare_lands_near_the_targets(still_air, controller):
     """Calm air, ten seeds. The sink, y, pitch and bounce targets hold in every landing; the
     touchdown point is within 5 m of the aim point in the median, but not in every landing
-    (up to 14 m short): with the sensors' noise the flare's duration varies by about 0.15 s,
-    7 m at 45 m/s (docs/flare.md)."""
+    (up to 7.4 m long): with the sensors' noise the touchdown point scatters by σ ≈ 3 m
+    (docs/flare.md)."""
     ms = still_air[controller]
     low, high = flare_study.pitch_band()
     x = np.array([m["x"] for m in ms])
     assert all(m["touched_down"] and m["on_runway"] and not m["bounced"] for m in ms)
-    assert np.median(np.abs(x)) <= 5.0 and np.max(np.abs(x)) <= 15.0
+    assert np.median(np.abs(x)) <= 5.0 and np.max(np.abs(x)) <= 10.0
     for m in ms:
         assert abs(m["y"]) <= 1.0 and m["sink_rate"] <= 0.4
         assert low <= m["pitch_deg"] <= high

@@ -474,12 +474,30 @@ def _flare_then(flare):
 LANDING_FUNCTIONS = {
     "Flare": (Flare, dict(min_height=1.0, max_height=3.0, time_constant=1.5, sink_target=0.25,
                           throttle_time=4.0, min_airspeed=1.2, sink_crossover=0.5,
-                          sink_filter=0.1, derotation_time=0.15), _flare_then),
+                          sink_filter=0.1, derotation_time=0.15, law="time",
+                          altimeter_blend=5.0, attitude_blend=1.0, sink_schedule=True),
+              _flare_then),
     "Flare.duration": (lambda sink0: Flare().duration(sink0), dict(sink0=0.5), None),
     "Runway": (Runway, dict(threshold=-300.0, length=2000.0, width=30.0), None),
     "wilson_interval": (wilson_interval, dict(k=3, n=10, z=1.96), None),
     "rice_touchdown_sink": (rice_touchdown_sink, dict(mean=0.5, std=0.3), None),
 }
+
+
+@FUZZ
+@given(h=NUMBERS, hf=st.floats(1e-3, 100.0), s0=st.floats(-340.0, 340.0),
+       s_td=st.floats(1e-3, 10.0))
+def test_height_law_command_stays_between_its_ends(h, hf, s0, s_td):
+    """The height law's command (a ufunc the kernels call) for any height: between s_td and
+    the start's sink, nan only for a nan height."""
+    from aimc.autoland.flare import height_sink
+
+    with np.errstate(invalid="ignore"):  # a nan height compares as invalid
+        out = float(height_sink(h, hf, s0, s_td))
+    if math.isnan(h):
+        assert math.isnan(out)
+    else:
+        assert s_td - 1e-12 <= out <= max(s0, s_td) + 1e-9 * max(1.0, abs(s0))
 
 
 @FUZZ

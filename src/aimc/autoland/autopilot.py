@@ -11,13 +11,18 @@ With the flare (``flare=True``, :mod:`aimc.autoland.flare`) the glide path is mo
 flare's distance and, on the shallow segment below the flare height, the height loop gives way
 to the sink-rate loop::
 
-    −s_cmd(t) − ḣ ─PI→ θ_cmd          s_cmd from the sink at the flare's start to s_td
+    −s_cmd − ḣ ─PI × V_land/V→ θ_cmd   s_cmd from the sink at the flare's start to s_td
     throttle: from its value at the flare's start to idle over ``throttle_time``
 
-With the flare the wheels' height, for the height loop as for the flare, comes from the
-altimeter (``agl``, 0.02 m of noise against the height sensor's 0.05 m) while it has a reading
-(below 40 m), else from the height sensor; the sink-rate PI tracks the pitch command until the
-flare starts, so that it takes over without a bump.
+The main wheels' height is h + x sin θ − z cos θ cos φ from the centre of gravity's height h
+and the mean main-wheel point (x, z) in body axes (:func:`wheel_height`). With the flare the
+autopilot flies on its sensor fusion (:mod:`aimc.autoland.fusion`): the pitch of a
+complementary filter of the pitch and the gyros, and the height and sink rate of one of the
+altimeter (``agl``, 0.02 m of noise against the height sensor's 0.05 m) and the vertical
+velocity while the altimeter has a reading (below 40 m; else the height sensor and the vertical
+velocity), the height loop's rate term on that sink rate low-passed by the flare's
+``sink_filter``; the sink-rate PI tracks the pitch command until the flare starts, so that it
+takes over without a bump, and its gain is scheduled with the airspeed (``sink_schedule``).
 
 Lateral, in the air: cross-track error ─P→ course command; course error ─PI→ bank command;
 bank error ─PID→ aileron; rudder: yaw damper on washed-out yaw rate.

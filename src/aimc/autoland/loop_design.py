@@ -34,7 +34,9 @@ throttle on the sensor noise; the lateral loops diverged through the Dutch roll)
   with ti = 1/(2ωc) and kp placing the crossover at ωc =
   :attr:`~aimc.autoland.flare.Flare.sink_crossover` (|C(jωc) P(jωc)| = 1), and a feed-forward
   of the sink command's change through the model's inverse gain at the command's own
-  frequency 1/τ_f, so that the loop only corrects what the feed-forward misses. A
+  frequency 1/τ_f, so that the loop only corrects what the feed-forward misses; in flight
+  both are scheduled by V_land / V, as the model's gain follows the airspeed
+  (:attr:`~aimc.autoland.flare.Flare.sink_schedule`). A
   Ziegler–Nichols rule does not apply: the model's only phase crossover is the pitch loop's,
   near 6 rad/s, far above where the flare works.
 
