@@ -133,9 +133,13 @@ def test_height_loop_keeps_its_margins_with_the_filtered_rate_term(design):
     assert gm < gm0  # the lag costs gain margin, not phase
 
 
-def test_flare_on_the_linear_model_matches_the_nonlinear_flight(design):
-    """The placement's linear flare against the 6-DOF model flying it in still air without
-    sensor noise: the time from the flare's start to touchdown and the sink then."""
+@pytest.mark.parametrize("law", ["time", "height"])
+def test_flare_on_the_linear_model_matches_the_nonlinear_flight(design, law):
+    """The placement's linear flare (for the height law its command closed on the linear
+    model's height) against the 6-DOF model flying it in still air without sensor noise: the
+    time from the flare's start to touchdown and the sink then."""
+    if law != "time":
+        design = design_autopilot(flare=Flare(law=law))
     res = fly("aimc", design=design, seed=0, sensor_noise=False)
     s, m = res.series, res.metrics[0]
     start = int(np.argmax(s["flaring"][:, 0]))
@@ -143,25 +147,10 @@ def test_flare_on_the_linear_model_matches_the_nonlinear_flight(design):
     predicted = design.flare_touchdown
     assert (touch - start) * design.dt == pytest.approx(predicted.duration, rel=0.1)
     assert m["sink_rate"] == pytest.approx(predicted.sink_rate, abs=0.03)
-    # and both below the command flown exactly (the loop lags it)
-    assert predicted.duration < design.flare.duration(0.5)
-    assert abs(m["x"]) <= 5.0
-
-
-def test_height_law_on_the_linear_model_matches_the_nonlinear_flight():
-    """The height law's placement (its command closed on the linear model's height) against
-    the 6-DOF flight in still air without sensor noise."""
-    design = design_autopilot(flare=Flare(law="height"))
-    res = fly("aimc", design=design, seed=0, sensor_noise=False)
-    s, m = res.series, res.metrics[0]
-    start = int(np.argmax(s["flaring"][:, 0]))
-    touch = int(np.argmax(s["wow"][:, 0]))
-    predicted = design.flare_touchdown
-    assert (touch - start) * design.dt == pytest.approx(predicted.duration, rel=0.1)
-    assert m["sink_rate"] == pytest.approx(predicted.sink_rate, abs=0.03)
-    # exactly flown the command would reach the runway after 4 ln 2 s at s_td: the loop's lag
-    # brings it down sooner and faster
-    assert predicted.duration < 4.0 * math.log(2.0)
+    # both below the command flown exactly (the loop lags it): the time law's duration, the
+    # height law's 4 ln 2 s from h_f = 1 m at 0.5 m/s, reaching s_td
+    exact = design.flare.duration(0.5) if law == "time" else 4.0 * math.log(2.0)
+    assert predicted.duration < exact
     assert predicted.sink_rate > design.flare.sink_target
     assert abs(m["x"]) <= 5.0
 
