@@ -116,9 +116,10 @@ def test_sink_loop_margins_on_the_linear_model(design):
 
 
 def test_height_loop_keeps_its_margins_with_the_filtered_rate_term(design):
-    """With the flare the height loop's rate term acts on the blended sink low-passed by
-    ``sink_filter`` (0.1 s): on the design's loop model (python-control) the gain margin falls
-    from 6.0 to 3.6 and the phase margin stays at 34–35°."""
+    """With the flare the height loop's rate term acts on the blended sink through the
+    design's derivative filter τf = td/10 (0.071 s): on the design's loop model
+    (python-control) the gain margin falls from 6.0 to 4.1 and the phase margin stays at 34°
+    (with the 0.1 s of ``sink_filter``, tried first, 3.6)."""
     g, P = design.height, design.loop_models["height"]
     pi = control.tf([g.kp * g.ti, g.kp], [g.ti, 0.0])
 
@@ -128,8 +129,8 @@ def test_height_loop_keeps_its_margins_with_the_filtered_rate_term(design):
         return gm, pm
 
     gm0, pm0 = margins(design.dt)
-    gm, pm = margins(design.flare.sink_filter)
-    assert gm > 3.0 and abs(pm - pm0) < 3.0 and pm > 30.0
+    gm, pm = margins(design.height.tau_f)
+    assert gm > 3.5 and abs(pm - pm0) < 3.0 and pm > 30.0
     assert gm < gm0  # the lag costs gain margin, not phase
 
 

@@ -106,11 +106,13 @@ def test_the_default_crossover_is_the_steady_state_kalman_gain_of_the_shipped_se
 
 def test_pitch_step_by_hand_and_its_kalman_gain():
     # θ' = q cos φ − r sin φ + k (θ_meas − θ̂)
-    th = blend_pitch(0.05, 0.06, 0.1, 0.2, 0.3, 1.0, 0.02)
+    th = blend_pitch(0.05, 0.06, 0.1, 0.09, 0.2, 0.3, 1.0, 0.02)
     assert th == pytest.approx(0.05 + 0.02 * (0.1 * math.cos(0.3) - 0.2 * math.sin(0.3)
                                               + 1.0 * 0.01))
-    assert blend_pitch(math.nan, 0.06, 0.1, 0.2, 0.3, 1.0, 0.02) == 0.06
-    assert blend_pitch(0.05, 0.06, 0.1, 0.2, 0.3, 0.0, 0.02) == 0.06
+    assert blend_pitch(math.nan, 0.06, 0.1, 0.09, 0.2, 0.3, 1.0, 0.02) == 0.06
+    assert blend_pitch(0.05, 0.06, 0.1, 0.09, 0.2, 0.3, 0.0, 0.02) == 0.06
+    # a held gyro (the same reading again) gives the measured pitch
+    assert blend_pitch(0.05, 0.06, 0.1, 0.1, 0.2, 0.3, 1.0, 0.02) == 0.06
     s = load_params()["sensors"]
     assert Flare().attitude_blend == pytest.approx(s["q_noise"] / s["attitude_noise"])
 
@@ -124,10 +126,11 @@ def test_pitch_filter_follows_a_banked_manoeuvre():
     theta_dot = 0.032 * np.cos(0.8 * t)
     r = 0.1 * np.cos(0.2 * t)
     q = (theta_dot + r * np.sin(phi)) / np.cos(phi)
-    est = math.nan
+    est, last = math.nan, math.nan
     errs = []
     for k in range(t.size):
-        est = blend_pitch(est, theta[k], q[k], r[k], phi[k], 1.0, DT)
+        est = blend_pitch(est, theta[k], q[k], last, r[k], phi[k], 1.0, DT)
+        last = q[k]
         errs.append(est - theta[k])
     assert np.max(np.abs(errs)) < 1e-3
 
@@ -147,7 +150,8 @@ def test_height_filter_outputs_are_finite_or_nan_only_without_a_reading(prior, a
 
 @settings(max_examples=200, deadline=None)
 @given(est=st.floats(-1.6, 1.6) | st.just(math.nan), theta=st.floats(-1.6, 1.6),
-       q=st.floats(-10.0, 10.0), r=st.floats(-10.0, 10.0), phi=st.floats(-3.2, 3.2),
-       gain=st.floats(0.0, 50.0), dt=st.floats(1e-4, 0.02))
-def test_pitch_filter_output_is_finite(est, theta, q, r, phi, gain, dt):
-    assert math.isfinite(blend_pitch(est, theta, q, r, phi, gain, dt))
+       q=st.floats(-10.0, 10.0) | st.just(math.nan), last=st.floats(-10.0, 10.0),
+       r=st.floats(-10.0, 10.0), phi=st.floats(-3.2, 3.2), gain=st.floats(0.0, 50.0),
+       dt=st.floats(1e-4, 0.02))
+def test_pitch_filter_output_is_finite(est, theta, q, last, r, phi, gain, dt):
+    assert math.isfinite(blend_pitch(est, theta, q, last, r, phi, gain, dt))

@@ -20,8 +20,8 @@ autopilot flies on its sensor fusion (:mod:`aimc.autoland.fusion`): the pitch of
 complementary filter of the pitch and the gyros, and the height and sink rate of one of the
 altimeter (``agl``, 0.02 m of noise against the height sensor's 0.05 m) and the vertical
 velocity while the altimeter has a reading (below 40 m; else the height sensor and the vertical
-velocity), the height loop's rate term on that sink rate low-passed by the flare's
-``sink_filter``; the sink-rate PI tracks the pitch command until the flare starts, so that it
+velocity), the height loop's rate term on that sink rate through the design's derivative
+filter (τf = td/10); the sink-rate PI tracks the pitch command until the flare starts, so that it
 takes over without a bump, and its gain is scheduled with the airspeed (``sink_schedule``).
 
 Lateral, in the air: cross-track error ─P→ course command; course error ─PI→ bank command;
@@ -138,8 +138,8 @@ def wheel_height(h, theta, phi, main_x, main_z):
 (_T_FLARE, _FLARE_HEIGHT, _SINK0, _THR0, _THR, _SINK_CMD, _SINK_F, _T_GROUND, _THETA_TOUCH,
  _R_LOW, _Q_CMD, _THETA_CMD, _STOP_TIME,
  _SEG_FF, _HEIGHT_OUT, _PITCH_OUT, _THETA_AIR, _THR_AIR, _H_MEAS, _H_NEXT, _AGL_LAST,
- _THETA_EST) = range(22)
-_N_ROWS = 22
+ _THETA_EST, _Q_LAST, _RATE_F) = range(24)
+_N_ROWS = 24
 # The PIDs in the tuples the kernels take.
 _HEIGHT, _PITCH, _SINK, _SPEED = range(4)
 _CROSS, _COURSE, _ROLL, _ROLL_GROUND = range(4)
@@ -148,7 +148,7 @@ _CROSS, _COURSE, _ROLL, _ROLL_GROUND = range(4)
  _L_MAIN_X, _L_MAIN_Z, _L_K_SINK, _L_THR_FF, _L_GROUND_SPEED, _L_DEROTATION, _L_K_PITCH_RATE,
  _L_FLARE, _L_WAKE, _L_SINK_A, _L_FL_MIN, _L_FL_MAX, _L_FL_TAU, _L_FL_TARGET, _L_SINK_FF,
  _L_PITCH_LO, _L_PITCH_HI, _L_THROTTLE_TIME, _L_V_MIN, _L_HEIGHT_LAW, _L_ALT_BLEND,
- _L_ATT_BLEND, _L_V_SCHEDULE) = range(30)
+ _L_ATT_BLEND, _L_V_SCHEDULE, _L_RATE_A) = range(31)
 # Entries of the commands kernel's constants (Autopilot._cmd).
 (_C_DT, _C_U_LO, _C_U_HI, _C_ANTI_WINDUP, _C_K_PITCH_RATE, _C_K_SINK, _C_RELEASE,
  _C_ELEVATOR_FF, _C_V_LAND, _C_AILERON, _C_WASHOUT, _C_YAW_DAMPER, _C_RUDDER, _C_STEER) = range(14)
@@ -172,8 +172,10 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
             # the flare's sensor fusion (:mod:`aimc.autoland.fusion`): the pitch, the wheels'
             # height (the altimeter's, within its range) and the sink rate, each blended with
             # the rate that integrates to it
-            th = st[_THETA_EST, m] = blend_pitch(st[_THETA_EST, m], theta[m], q[m], r[m],
-                                                 phi[m], c[_L_ATT_BLEND], dt)
+            th = st[_THETA_EST, m] = blend_pitch(st[_THETA_EST, m], theta[m], q[m],
+                                                 st[_Q_LAST, m], r[m], phi[m],
+                                                 c[_L_ATT_BLEND], dt)
+            st[_Q_LAST, m] = q[m]
             h_agl, sink_m, st[_H_NEXT, m] = blend_height(st[_H_NEXT, m], agl[m],
                                                          st[_AGL_LAST, m], vd[m],
                                                          c[_L_ALT_BLEND], dt)
@@ -181,6 +183,7 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
             if np.isfinite(h_agl):
                 h = h_agl
             st[_SINK_F, m] += c[_L_SINK_A] * (sink_m - st[_SINK_F, m])
+            st[_RATE_F, m] += c[_L_RATE_A] * (sink_m - st[_RATE_F, m])
         else:
             st[_THETA_EST, m] = th
         if wow[m] and not on_ground[m]:
@@ -197,8 +200,9 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
         st[_SEG_FF, m] = seg_ff
         st[_HEIGHT_OUT, m] = height_out
         st[_H_MEAS, m] = h_meas
-        # −kp td dh/dt, dh/dt = −vd (with the flare: the blended sink, low-passed)
-        st[_THETA_AIR, m] = seg_ff + height_out + c[_L_K_SINK] * (st[_SINK_F, m] if flare
+        # −kp td dh/dt, dh/dt = −vd (with the flare: the blended sink through the design's
+        # derivative filter)
+        st[_THETA_AIR, m] = seg_ff + height_out + c[_L_K_SINK] * (st[_RATE_F, m] if flare
                                                                   else vd[m])
         v_meas = ground_speed[m] if not on_ground[m] else c[_L_GROUND_SPEED]
         S, prm = pids[_SPEED]
@@ -459,7 +463,7 @@ class Autopilot:
         self.t_flare = st[_T_FLARE]
         self.flare_height = st[_FLARE_HEIGHT]
         self.flare_height[:] = np.nan
-        st[[_H_NEXT, _AGL_LAST, _THETA_EST]] = np.nan  # the fusion's filters start on a reading
+        st[[_H_NEXT, _AGL_LAST, _THETA_EST, _Q_LAST]] = np.nan  # the fusion's filters start on a reading
         self._sink0, self._thr0, self._thr = st[_SINK0], st[_THR0], st[_THR]
         self._thr[:] = self.throttle_ff
         self.sink_cmd = st[_SINK_CMD]
@@ -474,7 +478,7 @@ class Autopilot:
         if fl is not None:
             self._sink_a = self.dt / (fl.sink_filter + self.dt)
         track = self.track
-        lon = np.zeros(30)
+        lon = np.zeros(31)
         lon[[_L_DT, _L_SHIFT, _L_ARRIVAL, _L_SHALLOW_START, _L_FF_LEVEL, _L_FF_STEEP,
              _L_FF_SHALLOW, _L_MAIN_X, _L_MAIN_Z, _L_K_SINK, _L_THR_FF, _L_GROUND_SPEED,
              _L_DEROTATION, _L_K_PITCH_RATE]] = [
@@ -491,6 +495,9 @@ class Autopilot:
                 self.flare_pitch[0], self.flare_pitch[1], fl.throttle_time, self._v_min,
                 float(fl.law == "height"), fl.altimeter_blend, fl.attitude_blend,
                 self._v_land if fl.sink_schedule else 0.0]
+            # the height loop's rate term on the blended sink, through the design's derivative
+            # filter (τf = td/10)
+            lon[_L_RATE_A] = self.dt / (self.design.height.tau_f + self.dt)
         self._lon = lon
         cmd = np.zeros(14)
         cmd[:] = [self.dt, self._u_lo, self._u_hi, float(self.anti_windup), self.k_pitch_rate,
@@ -511,6 +518,7 @@ class Autopilot:
         self.height.prime(self.track_height(m["north"]), self.wheel_height(m))
         self.pitch.prime(m["theta"], m["theta"])
         self._sink_f[:] = m["vd"]
+        self._state[_RATE_F] = m["vd"]
         self.speed.prime(np.full(self.batch, self.track.ground_speed), m["ground_speed"])
         self.roll.prime(np.zeros(self.batch), m["phi"])
         self.cross.prime(np.zeros(self.batch), m["east"])

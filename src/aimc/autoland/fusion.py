@@ -24,7 +24,8 @@ scalar Riccati equation 0 = Q − P²/R gives K = √(Q/R)). For the shipped UAV
 A reading the altimeter repeats exactly (a held value: an altimeter drop-out,
 :class:`~aimc.uav.faults.AltimeterDropout`) or that is missing (``nan``, above its range)
 carries nothing new: the height estimate then runs on the vertical velocity alone until a
-fresh reading comes. The filters run in the autopilot's compiled kernel, one member at a
+fresh reading comes. Likewise a held gyro (:class:`~aimc.uav.faults.GyroDropout`): the pitch
+is then the measured one, not one integrated from a frozen rate. The filters run in the autopilot's compiled kernel, one member at a
 time; :func:`blend_height` and :func:`blend_pitch` are one step of each.
 """
 
@@ -56,11 +57,13 @@ def blend_height(prior, agl, last_agl, vd, gain, dt):
 
 
 @njit(cache=True)
-def blend_pitch(estimate, theta, q, r, phi, gain, dt):
+def blend_pitch(estimate, theta, q, last_q, r, phi, gain, dt):
     """One period of the pitch complementary filter: the pitch (rad) now from the previous
-    period's estimate (nan: start at ``theta``), the measured pitch ``theta``, the body rates
-    ``q``, ``r`` (rad/s) and the bank ``phi`` (rad), with the crossover ``gain`` k (rad/s; 0:
-    the measured pitch) and the period ``dt`` (s)."""
-    if gain <= 0.0 or not math.isfinite(estimate):
+    period's estimate (nan: start at ``theta``), the measured pitch ``theta``, the pitch rate
+    ``q`` and the previous period's ``last_q``, the yaw rate ``r`` (rad/s) and the bank ``phi``
+    (rad), with the crossover ``gain`` k (rad/s; 0: the measured pitch) and the period ``dt``
+    (s). A pitch rate repeated exactly (a held gyro: a drop-out) carries nothing new: the
+    filter gives the measured pitch until the gyro moves again."""
+    if gain <= 0.0 or not math.isfinite(estimate) or q == last_q or not math.isfinite(q):
         return theta
     return estimate + dt * (q * math.cos(phi) - r * math.sin(phi) + gain * (theta - estimate))
