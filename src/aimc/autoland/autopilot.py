@@ -463,7 +463,8 @@ class Autopilot:
         self.t_flare = st[_T_FLARE]
         self.flare_height = st[_FLARE_HEIGHT]
         self.flare_height[:] = np.nan
-        st[[_H_NEXT, _AGL_LAST, _THETA_EST, _Q_LAST]] = np.nan  # the fusion's filters start on a reading
+        # the fusion's filters start on a reading
+        st[[_H_NEXT, _AGL_LAST, _THETA_EST, _Q_LAST]] = np.nan
         self._sink0, self._thr0, self._thr = st[_SINK0], st[_THR0], st[_THR]
         self._thr[:] = self.throttle_ff
         self.sink_cmd = st[_SINK_CMD]

@@ -25,8 +25,9 @@ A reading the altimeter repeats exactly (a held value: an altimeter drop-out,
 :class:`~aimc.uav.faults.AltimeterDropout`) or that is missing (``nan``, above its range)
 carries nothing new: the height estimate then runs on the vertical velocity alone until a
 fresh reading comes. Likewise a held gyro (:class:`~aimc.uav.faults.GyroDropout`): the pitch
-is then the measured one, not one integrated from a frozen rate. The filters run in the autopilot's compiled kernel, one member at a
-time; :func:`blend_height` and :func:`blend_pitch` are one step of each.
+is then the measured one, not one integrated from a frozen rate. The filters run in the
+autopilot's compiled kernel, one member at a time; :func:`blend_height` and
+:func:`blend_pitch` are one step of each.
 """
 
 from __future__ import annotations
