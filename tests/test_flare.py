@@ -115,6 +115,7 @@ def test_sink_loop_margins_on_the_linear_model(design):
         design.loop_models["climb"](1j / design.flare.time_constant)) == pytest.approx(1.0)
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered in multiply:RuntimeWarning")
 def test_height_loop_keeps_its_margins_with_the_filtered_rate_term(design):
     """With the flare the height loop's rate term acts on the blended sink through the
     design's derivative filter τf = td/10 (0.071 s): on the design's loop model
