@@ -538,9 +538,9 @@ class Autopilot:
             self._prime(m)
         longitudinal = (self.height.arrays, self.pitch.arrays, self.sink.arrays,
                         self.speed.arrays)
-        # the flare's decay e^{−t/τ_f} at this period's flare time (numpy's exp, which the
+        # the time law's decay e^{−t/τ_f} at this period's flare time (numpy's exp, which the
         # kernel cannot reproduce to the last bit): 1 for a flare that starts now
-        if self.flare is not None and self.flaring.any():
+        if self.flare is not None and self.flare.law == "time" and self.flaring.any():
             decay = self.flare.decay((self.t_flare + self.dt) - self.dt)
         else:
             decay = self._ones

@@ -81,9 +81,8 @@ def flare_touchdown(A: np.ndarray, B: np.ndarray, *, elevator_tau: float, engine
         parts += [
             _named(control.tf([1.0], [1.0, 0.0]), "hd", "hint", "height"),
             _named(control.tf([gain], [1.0]), "hint", "hfb", "height_gain"),
-            _named(control.tf([sink_feed_forward], [1.0]), "dcmd", "thff", "feed_forward"),
-            control.summing_junction(inputs=["ramp", "-hfb"], output="dcmd", name="command"),
-            control.summing_junction(inputs=["dcmd"], output="hdc", name="climb_command"),
+            _named(control.tf([sink_feed_forward], [1.0]), "hdc", "thff", "feed_forward"),
+            control.summing_junction(inputs=["ramp", "-hfb"], output="hdc", name="command"),
         ]
         loop = control.interconnect(parts, inputs=["ramp", "thr"], outputs=["hd"])
         inputs = np.vstack([gain * sink0 * t, -throttle0 * retard])
