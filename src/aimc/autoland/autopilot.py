@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import math
 
+import control
 import numpy as np
 from numba import njit, vectorize
 
@@ -138,8 +139,8 @@ def wheel_height(h, theta, phi, main_x, main_z):
 (_T_FLARE, _FLARE_HEIGHT, _SINK0, _THR0, _THR, _SINK_CMD, _SINK_F, _T_GROUND, _THETA_TOUCH,
  _R_LOW, _Q_CMD, _THETA_CMD, _STOP_TIME,
  _SEG_FF, _HEIGHT_OUT, _PITCH_OUT, _THETA_AIR, _THR_AIR, _H_MEAS, _H_NEXT, _AGL_LAST,
- _THETA_EST, _Q_LAST, _RATE_F) = range(24)
-_N_ROWS = 24
+ _THETA_EST, _Q_LAST, _RATE_F, _PF1, _PF2) = range(26)
+_N_ROWS = 26
 # The PIDs in the tuples the kernels take.
 _HEIGHT, _PITCH, _SINK, _SPEED = range(4)
 _CROSS, _COURSE, _ROLL, _ROLL_GROUND = range(4)
@@ -148,10 +149,21 @@ _CROSS, _COURSE, _ROLL, _ROLL_GROUND = range(4)
  _L_MAIN_X, _L_MAIN_Z, _L_K_SINK, _L_THR_FF, _L_GROUND_SPEED, _L_DEROTATION, _L_K_PITCH_RATE,
  _L_FLARE, _L_WAKE, _L_SINK_A, _L_FL_MIN, _L_FL_MAX, _L_FL_TAU, _L_FL_TARGET, _L_SINK_FF,
  _L_PITCH_LO, _L_PITCH_HI, _L_THROTTLE_TIME, _L_V_MIN, _L_HEIGHT_LAW, _L_ALT_BLEND,
- _L_ATT_BLEND, _L_V_SCHEDULE, _L_RATE_A) = range(31)
+ _L_ATT_BLEND, _L_V_SCHEDULE, _L_RATE_A, _L_PF_ON, _L_PF_B0, _L_PF_B1, _L_PF_B2, _L_PF_A1,
+ _L_PF_A2) = range(37)
 # Entries of the commands kernel's constants (Autopilot._cmd).
 (_C_DT, _C_U_LO, _C_U_HI, _C_ANTI_WINDUP, _C_K_PITCH_RATE, _C_K_SINK, _C_RELEASE,
  _C_ELEVATOR_FF, _C_V_LAND, _C_AILERON, _C_WASHOUT, _C_YAW_DAMPER, _C_RUDDER, _C_STEER) = range(14)
+
+
+def _biquad(tf: control.TransferFunction, dt: float) -> tuple[float, ...]:
+    """(b0, b1, b2, a1, a2) of a second-order transfer function sampled at ``dt`` by the
+    bilinear (Tustin) rule, normalised to a0 = 1."""
+    d = control.sample_system(tf, dt, method="tustin")
+    num, den = (np.ravel(np.asarray(v, dtype=float)) for v in (d.num[0][0], d.den[0][0]))
+    num = np.concatenate([np.zeros(3 - num.size), num]) / den[0]
+    den = den / den[0]
+    return (*num.tolist(), float(den[1]), float(den[2]))
 
 
 @njit(cache=True)
@@ -222,9 +234,10 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
             h = st[_H_MEAS, m]
             sink = st[_SINK_F, m]
             x = north[m] + c[_L_SHIFT]
+            started = False
             if (not flaring[m] and air and x >= c[_L_SHALLOW_START]
                     and h <= flare_height(sink, c[_L_FL_MIN], c[_L_FL_MAX], c[_L_FL_TAU])):
-                flaring[m] = True
+                flaring[m] = started = True
                 st[_SINK0, m] = sink
                 st[_THR0, m] = st[_THR, m]
                 st[_FLARE_HEIGHT, m] = h
@@ -246,6 +259,18 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
             if flaring[m]:
                 th = _limit(th + g * c[_L_SINK_FF] * (st[_SINK0, m] - st[_SINK_CMD, m]),
                             c[_L_PITCH_LO], c[_L_PITCH_HI])
+                if c[_L_PF_ON] > 0.0:
+                    # the notch on the pitch command (loop_design.pitch_prefilter), transposed
+                    # direct form II, started in its steady state on the first command
+                    b0, b1, b2 = c[_L_PF_B0], c[_L_PF_B1], c[_L_PF_B2]
+                    a1, a2 = c[_L_PF_A1], c[_L_PF_A2]
+                    if started:
+                        st[_PF2, m] = (b2 - a2) * th
+                        st[_PF1, m] = (b1 - a1) * th + st[_PF2, m]
+                    y = b0 * th + st[_PF1, m]
+                    st[_PF1, m] = b1 * th - a1 * y + st[_PF2, m]
+                    st[_PF2, m] = b2 * th - a2 * y
+                    th = _limit(y, c[_L_PITCH_LO], c[_L_PITCH_HI])
             retard = 0.0
             if c[_L_THROTTLE_TIME] > 0:
                 retard = np.maximum(1.0 - t / c[_L_THROTTLE_TIME], 0.0)
@@ -479,7 +504,7 @@ class Autopilot:
         if fl is not None:
             self._sink_a = self.dt / (fl.sink_filter + self.dt)
         track = self.track
-        lon = np.zeros(31)
+        lon = np.zeros(37)
         lon[[_L_DT, _L_SHIFT, _L_ARRIVAL, _L_SHALLOW_START, _L_FF_LEVEL, _L_FF_STEEP,
              _L_FF_SHALLOW, _L_MAIN_X, _L_MAIN_Z, _L_K_SINK, _L_THR_FF, _L_GROUND_SPEED,
              _L_DEROTATION, _L_K_PITCH_RATE]] = [
@@ -499,6 +524,9 @@ class Autopilot:
             # the height loop's rate term on the blended sink, through the design's derivative
             # filter (τf = td/10)
             lon[_L_RATE_A] = self.dt / (self.design.height.tau_f + self.dt)
+            if self.design.flare_prefilter is not None:
+                lon[_L_PF_ON:_L_PF_A2 + 1] = [1.0, *_biquad(self.design.flare_prefilter,
+                                                            self.dt)]
         self._lon = lon
         cmd = np.zeros(14)
         cmd[:] = [self.dt, self._u_lo, self._u_hi, float(self.anti_windup), self.k_pitch_rate,

@@ -47,12 +47,15 @@ the numbers measured are in ``docs/flare.md``):
   the measured airspeed is below this multiple of the sea-level stall speed
   (:func:`~aimc.uav.trim.stall_speed`): 35 m/s for the shipped UAV, against 40–52 m/s on
   the approach in Table 3's winds.
-* ``sink_crossover`` = 0.5 rad/s: the sink-rate loop's crossover on the linear model
-  (:func:`~aimc.autoland.loop_design.design_autopilot`; gain margin 3.4, phase margin 106°).
-  Faster loops fed the gusts' sink into the pitch near the pitch loop's resonance (3 rad/s): in
-  light turbulence the touchdowns came harder, 0.68–0.69 m/s mean at 1 rad/s and 0.74–0.86 at
-  2 rad/s, against 0.60–0.68 at 0.5 rad/s (τ_f = 2 s in that comparison); the feed-forward
-  carries the command itself.
+* ``sink_crossover`` = 1 rad/s: the sink-rate loop's crossover on the linear model with the
+  pitch command's notch (:func:`~aimc.autoland.loop_design.design_autopilot`; gain margin 6.4,
+  phase margin 74°). Without the notch the pitch loop's resonance (3.1 rad/s, ζ = 0.3) held
+  the loop to 0.5 rad/s (gain margin 3.4; 2.4 at 1 rad/s): faster, it fed the gusts' sink
+  into the pitch near the resonance and the touchdowns came harder. With the notch, on 300
+  AIMC landings a wind, 1 rad/s against 0.5: in still air p95 |x| 5.7–6.3 m against 6.7–8.6
+  m; in light turbulence 0.3–1.3 % bounces against 1.0–2.0 % and p95 |x| 65–85 m against
+  101–105 m, for a mean touchdown sink of 0.57–0.61 against 0.52–0.58 m/s. At 1.5 and 2 rad/s
+  the sensors' noise moved the touchdown point more (p95 |x| 8–9 and 11–12 m in still air).
 * ``sink_filter`` = 0.1 s: the sink rate the flare starts from and flies is the measured
   vertical speed through a first-order low-pass of this time constant (the sensor's 0.1 m/s
   of white noise at 50 Hz falls to about 0.03 m/s); the lag is in the loop model.
@@ -77,6 +80,13 @@ the numbers measured are in ``docs/flare.md``):
   the touchdowns spread over 6.1 m without it (the tailwind's 40 m/s airspeed lands short, the
   headwind's 52 m/s long) and over 0.6 m with it; (V_land / V)² overcorrects (6.2 m, the
   other way round).
+* ``pitch_prefilter`` = True: the flare's pitch command (the sink-rate PI's output and the
+  feed-forward) passes a notch that cancels the closed pitch loop's resonance
+  (:func:`~aimc.autoland.loop_design.pitch_prefilter`): through the Ziegler–Nichols pitch loop
+  (46 % overshoot) the flare's command rang, and where in the ring the wheels met the runway
+  set the still-air touchdown sink's tail (in the last second the sink swung 0.1 m/s around
+  the command). With the notch the largest still-air sink of 300 AIMC landings a wind fell
+  from 0.40–0.41 to 0.36–0.37 m/s at the same crossover, the mean from 0.35 to 0.32.
 """
 
 from __future__ import annotations
@@ -167,6 +177,11 @@ class Flare:
         Schedule the sink-rate loop (its PI and feed-forward) with the airspeed, × V_land / V
         with V the measured airspeed (clipped to [0.5, 2]): its model, the climb rate per
         pitch command, is about the airspeed.
+    pitch_prefilter : bool
+        Pass the flare's pitch command through the notch that takes the pitch loop's
+        resonance out of its response (:func:`~aimc.autoland.loop_design.pitch_prefilter`):
+        the Ziegler–Nichols pitch loop overshoots a step by 46 %, and the flare's command
+        rang the touchdown sink through it.
     """
 
     min_height: float = 1.0
@@ -175,13 +190,14 @@ class Flare:
     sink_target: float = 0.25
     throttle_time: float = 4.0
     min_airspeed: float = 1.2
-    sink_crossover: float = 0.5
+    sink_crossover: float = 1.0
     sink_filter: float = 0.1
     derotation_time: float = 0.15
     law: str = "time"
     altimeter_blend: float = 5.0
     attitude_blend: float = 1.0
     sink_schedule: bool = True
+    pitch_prefilter: bool = True
 
     def __post_init__(self):
         _checks.in_range("min_height", self.min_height, 0.0, 100.0, low_open=True)
@@ -200,6 +216,7 @@ class Flare:
         _checks.in_range("altimeter_blend", self.altimeter_blend, 0.0, MAX_BLEND)
         _checks.in_range("attitude_blend", self.attitude_blend, 0.0, MAX_BLEND)
         _checks.boolean("sink_schedule", self.sink_schedule)
+        _checks.boolean("pitch_prefilter", self.pitch_prefilter)
 
     def height(self, sink):
         """The flare height h_f = min(h_max, max(h_min, τ_f · sink)) (m) at a sink rate (m/s,

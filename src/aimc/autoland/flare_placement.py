@@ -7,9 +7,9 @@ says (:meth:`~aimc.autoland.flare.Flare.duration`). :func:`flare_touchdown` flie
 the landing condition's linear model with every loop the autopilot closes in it: the
 longitudinal model ``[V, α, q, θ, h]`` with the elevator's and the engine's first-order lags,
 the pitch-rate loop as designed (IMC on the internal model, with the 1.5-period digital delay),
-the pitch PID, the sink-rate PI on the low-passed ḣ, its feed-forward, and the throttle's
-schedule; from a steady descent at the shallow segment's sink at the flare height until the
-height reaches zero. The glide path is then moved back by
+the pitch PID, the sink-rate PI on the low-passed ḣ, its feed-forward, the notch on the pitch
+command and the throttle's schedule; from a steady descent at the shallow segment's sink at the
+flare height until the height reaches zero. The glide path is then moved back by
 ``V (T − h_f / s₀)``: the flare's distance less what the glide path would take from h_f.
 """
 
@@ -45,13 +45,15 @@ def _named(sys, inputs, outputs, name):
 def flare_touchdown(A: np.ndarray, B: np.ndarray, *, elevator_tau: float, engine_tau: float,
                     inner: control.TransferFunction, pitch: control.TransferFunction,
                     sink, sink_feed_forward: float, flare: Flare, sink0: float,
-                    throttle0: float, ground_speed: float) -> FlareTouchdown:
+                    throttle0: float, ground_speed: float,
+                    prefilter: control.TransferFunction | None = None) -> FlareTouchdown:
     """Fly the flare on the linear model (see the module docstring).
 
     ``A, B``: the longitudinal model ``[V, α, q, θ, h]`` per ``[δe, δT]``; ``inner``: the
     pitch-rate controller per q error giving u = −δe; ``pitch``: the pitch PID per θ error
     giving q_cmd; ``sink``: the sink-rate PIGains; ``sink0``: the sink at the flare's start;
-    ``throttle0``: the throttle then (retarded to idle over ``flare.throttle_time``).
+    ``throttle0``: the throttle then (retarded to idle over ``flare.throttle_time``);
+    ``prefilter``: the notch on the flare's pitch command (None: without it).
     """
     n = A.shape[0]
     out = np.vstack([np.eye(n)[2], np.eye(n)[3], A[4]])
@@ -68,7 +70,9 @@ def flare_touchdown(A: np.ndarray, B: np.ndarray, *, elevator_tau: float, engine
         control.summing_junction(inputs=["qc", "-q"], output="eq", name="q_error"),
         control.summing_junction(inputs=["thc", "-th"], output="eth", name="theta_error"),
         control.summing_junction(inputs=["hdc", "-hdf"], output="es", name="sink_error"),
-        control.summing_junction(inputs=["thpi", "thff"], output="thc", name="theta_cmd"),
+        control.summing_junction(inputs=["thpi", "thff"], output="thr_cmd", name="theta_cmd"),
+        _named(control.tf([1.0], [1.0]) if prefilter is None else prefilter, "thr_cmd", "thc",
+               "prefilter"),
     ]
     t = np.arange(0.0, HORIZON, STEP)
     h0 = float(flare.height(sink0))

@@ -38,7 +38,12 @@ throttle on the sensor noise; the lateral loops diverged through the Dutch roll)
   both are scheduled by V_land / V, as the model's gain follows the airspeed
   (:attr:`~aimc.autoland.flare.Flare.sink_schedule`). A
   Ziegler–Nichols rule does not apply: the model's only phase crossover is the pitch loop's,
-  near 6 rad/s, far above where the flare works.
+  near 6 rad/s, far above where the flare works. The flare's pitch command passes a notch
+  (:func:`pitch_prefilter`) that cancels the closed pitch loop's resonance (on the shipped UAV
+  ωn = 3.1 rad/s, ζ = 0.30: a step of pitch command overshoots by 46 %) and puts in its place
+  a pair of the same frequency damped at :data:`PREFILTER_DAMPING` (overshoot 3 %); the
+  sink-rate loop is placed on the model with the notch (gain margin 9.4 instead of 3.4 at
+  the default crossover).
 
 The longitudinal loop models include the control surfaces' first-order lags and a digital delay
 of 1.5 control periods (half a period of zero-order hold plus one period of computation — a
@@ -94,6 +99,9 @@ COURSE_WC = 0.5  # rad/s
 TRACK_WC = 0.2  # rad/s
 #: The shallow segment's pitch feed-forward is trimmed at this fraction of its height.
 SHALLOW_TRIM_FRACTION = 2.0 / 3.0
+#: Damping ratio of the pole pair that :func:`pitch_prefilter` puts in place of the pitch
+#: loop's resonance.
+PREFILTER_DAMPING = 1.0 / math.sqrt(2.0)
 
 
 class OwnModel:
@@ -177,6 +185,9 @@ class AutopilotDesign:
         :data:`SHALLOW_TRIM_FRACTION` of the shallow segment's height.
     source : str
         The flight model the design was made on (a parameter file, or a JSBSim model).
+    flare_prefilter : control.TransferFunction or None
+        The notch on the flare's pitch command (:func:`pitch_prefilter`); None without it
+        (:attr:`~aimc.autoland.flare.Flare.pitch_prefilter` off).
     yaw_damper : float
         Rudder per (washed-out) yaw rate, δr = k_r r (rad per rad/s).
     loop_models : dict
@@ -209,6 +220,7 @@ class AutopilotDesign:
     airframe: Airframe
     theta_ff: dict
     source: str = ""
+    flare_prefilter: control.TransferFunction | None = None
 
     def as_dict(self) -> dict:
         """Gains for the report."""
@@ -259,6 +271,26 @@ def _closed(G_open_out, G_y, C):
 def _output_tf(A, B, C_row, in_col) -> control.TransferFunction:
     """Output ``C_row · x`` per input ``in_col``."""
     return control.ss2tf(control.ss(A, B[:, [in_col]], np.atleast_2d(C_row), 0.0))
+
+
+def pitch_prefilter(pitch_loop: control.TransferFunction,
+                    damping: float = PREFILTER_DAMPING) -> control.TransferFunction | None:
+    """The notch F(s) = (s² + 2ζ ωn s + ωn²) / (s² + 2ζ_d ωn s + ωn²) whose zeros cancel the
+    resonance of the closed pitch loop ``pitch_loop`` (θ per θ command): the pole pair nearest
+    the peak of |θ/θ_cmd(jω)|, of natural frequency ωn and damping ζ, replaced by a pair of the
+    same frequency damped at ``damping`` ζ_d (unit DC gain). None if the resonance is already
+    damped at least as much, or the loop has no complex pole pair: nothing to cancel."""
+    w = np.logspace(-2, 3, 4000)
+    peak = w[int(np.argmax(np.abs(pitch_loop(1j * w))))]
+    poles = np.asarray(pitch_loop.poles())
+    pairs = poles[poles.imag > 1e-9]
+    if pairs.size == 0:
+        return None
+    pole = pairs[np.argmin(np.abs(pairs - 1j * peak))]
+    wn, zeta = float(abs(pole)), float(-pole.real / abs(pole))
+    if zeta >= damping:
+        return None
+    return control.tf([1.0, 2.0 * zeta * wn, wn**2], [1.0, 2.0 * damping * wn, wn**2])
 
 
 def _sink_loop(model: control.TransferFunction, crossover: float) -> PIDGains:
@@ -361,11 +393,15 @@ def design_autopilot(params=None, dt: float = 0.02,
     height = _zn(P_h, dt, OUTER_RULE)
     P_climb = _closed(_closed(G_climb, Gq, Cq), P_theta, K_theta)  # ḣ per θ_cmd
     P_climb = P_climb * control.tf([1.0], [flare.sink_filter, 1.0])  # the measured sink's filter
+    prefilter = (pitch_prefilter(control.feedback(K_theta * P_theta, 1))
+                 if flare.pitch_prefilter else None)
+    if prefilter is not None:
+        P_climb = P_climb * prefilter
     sink = _sink_loop(P_climb, flare.sink_crossover)
     sink_ff = 1.0 / float(abs(P_climb(1j / flare.time_constant)))
     touchdown = flare_touchdown(
         A, B, elevator_tau=tau_e, engine_tau=model.engine_tau, inner=Cq,
-        pitch=K_theta, sink=sink, sink_feed_forward=sink_ff, flare=flare,
+        pitch=K_theta, sink=sink, sink_feed_forward=sink_ff, flare=flare, prefilter=prefilter,
         sink0=track.shallow_sink, throttle0=landing.throttle, ground_speed=track.ground_speed)
     # speed with the flight path held: V̇ = X_V V + X_T δT, engine lag and delay by the half
     # rule (the engine lag is the smaller time constant)
@@ -394,5 +430,5 @@ def design_autopilot(params=None, dt: float = 0.02,
                                         "climb": P_climb},
                            flare=flare, sink=sink, sink_feed_forward=sink_ff,
                            flare_touchdown=touchdown, airframe=model.airframe,
-                           theta_ff=theta_ff, source=model.name)
+                           theta_ff=theta_ff, source=model.name, flare_prefilter=prefilter)
 
