@@ -86,7 +86,7 @@ def test_height_law_command_by_hand():
     ("sink_crossover", 0.0), ("sink_filter", -0.1), ("derotation_time", 0.0),
     ("time_constant", math.nan), ("sink_target", "fast"), ("law", "space"), ("law", 1),
     ("altimeter_blend", -1.0), ("altimeter_blend", 51.0), ("attitude_blend", math.inf),
-    ("sink_schedule", 1)])
+    ("sink_schedule", 1), ("pitch_prefilter", "yes")])
 def test_bad_flare_settings_name_the_setting(key, value):
     with pytest.raises((ValueError, TypeError), match=key):
         Flare(**{key: value})
@@ -115,6 +115,70 @@ def test_sink_loop_margins_on_the_linear_model(design):
         design.loop_models["climb"](1j / design.flare.time_constant)) == pytest.approx(1.0)
 
 
+def test_pitch_prefilter_cancels_the_pitch_loops_resonance(design):
+    """The notch's zeros are the closed pitch loop's least-damped pole pair near its resonant
+    peak (the poles from numpy's eigenvalues of the loop's state-space form, the peak from
+    a frequency sweep), its poles the same frequency at ζ = 1/√2, its DC gain 1; python-control's
+    step response of the pitch loop overshoots by 46 % without it and by under 5 % with it."""
+    T = control.feedback(design.pitch.to_tf() * design.loop_models["pitch"], 1)
+    F = design.flare_prefilter
+    poles = np.linalg.eigvals(control.ss(T).A)
+    w = np.logspace(-1, 2, 3000)
+    peak = w[np.argmax(np.abs(T(1j * w)))]
+    pair = poles[np.argmin(np.abs(poles - 1j * peak))]
+    zeros = np.roots(np.ravel(F.num[0][0]))
+    assert np.sort_complex(zeros) == pytest.approx(np.sort_complex([pair, pair.conjugate()]),
+                                                   rel=1e-6)
+    wn = abs(pair)
+    assert np.ravel(F.den[0][0]) == pytest.approx([1.0, math.sqrt(2.0) * wn, wn**2], rel=1e-9)
+    assert abs(F(0.0)) == pytest.approx(1.0)
+    assert wn == pytest.approx(3.15, abs=0.05) and -pair.real / wn == pytest.approx(0.30, abs=0.02)
+    t = np.linspace(0.0, 10.0, 4001)
+    for system, low, high in ((T, 40.0, 50.0), (T * F, 0.0, 5.0)):
+        y = control.step_response(system, t).outputs
+        overshoot = 100.0 * (np.max(y) - y[-1]) / y[-1]
+        assert low <= overshoot <= high
+
+
+def test_pitch_prefilter_of_a_damped_loop_is_none():
+    """Nothing to cancel: a loop damped at ζ ≥ 1/√2, or without a complex pair."""
+    from aimc.autoland.loop_design import pitch_prefilter
+
+    assert pitch_prefilter(control.tf([9.0], [1.0, 4.5, 9.0])) is None  # ζ = 0.75
+    assert pitch_prefilter(control.tf([2.0], [1.0, 3.0, 2.0])) is None  # real poles
+    F = pitch_prefilter(control.tf([9.0], [1.0, 1.2, 9.0]))  # ζ = 0.2 at 3 rad/s
+    assert np.ravel(F.num[0][0]) == pytest.approx([1.0, 1.2, 9.0])
+    assert np.ravel(F.den[0][0]) == pytest.approx([1.0, 3.0 * math.sqrt(2.0), 9.0])
+
+
+def test_prefilter_coefficients_are_scipys_bilinear_discretisation(design):
+    from scipy.signal import cont2discrete
+
+    from aimc.autoland.autopilot import _biquad
+
+    F = design.flare_prefilter
+    num, den, _ = cont2discrete((np.ravel(F.num[0][0]), np.ravel(F.den[0][0])), design.dt,
+                                method="bilinear")
+    num = np.ravel(num) / den[0]
+    assert _biquad(F, design.dt) == pytest.approx([*num, den[1] / den[0], den[2] / den[0]],
+                                                  rel=1e-9)
+
+
+def test_the_notch_lets_the_sink_loop_keep_its_gain_margin_at_1_rad_s(design):
+    """At the default crossover of 1 rad/s the sink-rate loop's gain margin (python-control)
+    is 6.4 on the model with the notch and 2.4 without it, where the pitch loop's resonance
+    sets the phase crossover."""
+    plain = design_autopilot(flare=Flare(pitch_prefilter=False))
+    assert plain.flare_prefilter is None
+    margins = []
+    for d in (design, plain):
+        g = d.sink
+        L = control.tf([g.kp * g.ti, g.kp], [g.ti, 0.0]) * d.loop_models["climb"]
+        margins.append(control.stability_margins(L)[0])
+    assert margins[0] == pytest.approx(6.4, abs=0.2)
+    assert margins[1] == pytest.approx(2.4, abs=0.2)
+
+
 @pytest.mark.filterwarnings("ignore:overflow encountered in multiply:RuntimeWarning")
 def test_height_loop_keeps_its_margins_with_the_filtered_rate_term(design):
     """With the flare the height loop's rate term acts on the blended sink through the
@@ -135,13 +199,17 @@ def test_height_loop_keeps_its_margins_with_the_filtered_rate_term(design):
     assert gm < gm0  # the lag costs gain margin, not phase
 
 
-@pytest.mark.parametrize("law", ["time", "height"])
-def test_flare_on_the_linear_model_matches_the_nonlinear_flight(design, law):
+@pytest.mark.parametrize("law, notch", [("time", True), ("height", True), ("time", False)])
+def test_flare_on_the_linear_model_matches_the_nonlinear_flight(design, law, notch):
     """The placement's linear flare (for the height law its command closed on the linear
-    model's height) against the 6-DOF model flying it in still air without sensor noise: the
-    time from the flare's start to touchdown and the sink then."""
-    if law != "time":
-        design = design_autopilot(flare=Flare(law=law))
+    model's height; with the notch on the pitch command as the continuous filter, which the
+    autopilot flies discretised) against the 6-DOF model flying it in still air without
+    sensor noise: the time from the flare's start to touchdown and the sink then. Without the
+    notch at its earlier crossover of 0.5 rad/s (at 1 rad/s the flight's sink, ringing through
+    the pitch loop, lands 0.035 m/s above the linear model's)."""
+    if law != "time" or not notch:
+        design = design_autopilot(flare=Flare(law=law, pitch_prefilter=notch,
+                                              sink_crossover=1.0 if notch else 0.5))
     res = fly("aimc", design=design, seed=0, sensor_noise=False)
     s, m = res.series, res.metrics[0]
     start = int(np.argmax(s["flaring"][:, 0]))

@@ -471,13 +471,24 @@ def _flare_then(flare):
     assert_finite([flare.height(0.5), flare.sink_command(1.0, 0.5), flare.duration(0.5)])
 
 
+def _notch_numbers(pitch_loop, damping):
+    """The coefficients of pitch_prefilter's notch (none: nothing to cancel)."""
+    from aimc.autoland.loop_design import pitch_prefilter
+
+    F = pitch_prefilter(pitch_loop, damping)
+    return [] if F is None else np.concatenate([np.ravel(F.num[0][0]), np.ravel(F.den[0][0])])
+
+
 LANDING_FUNCTIONS = {
     "Flare": (Flare, dict(min_height=1.0, max_height=3.0, time_constant=1.5, sink_target=0.25,
                           throttle_time=4.0, min_airspeed=1.2, sink_crossover=0.5,
                           sink_filter=0.1, derotation_time=0.15, law="time",
-                          altimeter_blend=5.0, attitude_blend=1.0, sink_schedule=True),
+                          altimeter_blend=5.0, attitude_blend=1.0, sink_schedule=True,
+                          pitch_prefilter=True),
               _flare_then),
     "Flare.duration": (lambda sink0: Flare().duration(sink0), dict(sink0=0.5), None),
+    "pitch_prefilter": (lambda pitch_loop, damping: _notch_numbers(pitch_loop, damping),
+                        dict(pitch_loop=control.tf([9.0], [1.0, 1.2, 9.0]), damping=0.7), None),
     "Runway": (Runway, dict(threshold=-300.0, length=2000.0, width=30.0), None),
     "wilson_interval": (wilson_interval, dict(k=3, n=10, z=1.96), None),
     "rice_touchdown_sink": (rice_touchdown_sink, dict(mean=0.5, std=0.3), None),

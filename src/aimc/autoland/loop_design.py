@@ -280,9 +280,20 @@ def pitch_prefilter(pitch_loop: control.TransferFunction,
     the peak of |θ/θ_cmd(jω)|, of natural frequency ωn and damping ζ, replaced by a pair of the
     same frequency damped at ``damping`` ζ_d (unit DC gain). None if the resonance is already
     damped at least as much, or the loop has no complex pole pair: nothing to cancel."""
+    if not isinstance(pitch_loop, control.TransferFunction) or pitch_loop.ninputs != 1 \
+            or pitch_loop.noutputs != 1:
+        raise TypeError(f"pitch_loop must be a single-input single-output "
+                        f"control.TransferFunction; got {type(pitch_loop).__name__}")
+    if not pitch_loop.isctime():
+        raise ValueError("pitch_loop must be a continuous-time transfer function; got one "
+                         f"sampled at {pitch_loop.dt}")
+    damping = _checks.in_range("damping", damping, 0.0, 10.0, low_open=True)
+    poles = np.asarray(pitch_loop.poles())
+    if not np.all(np.isfinite(poles)) or np.any(poles.real >= 0.0):
+        raise ValueError("pitch_loop must be a stable closed loop (every pole in the left "
+                         "half-plane)")
     w = np.logspace(-2, 3, 4000)
     peak = w[int(np.argmax(np.abs(pitch_loop(1j * w))))]
-    poles = np.asarray(pitch_loop.poles())
     pairs = poles[poles.imag > 1e-9]
     if pairs.size == 0:
         return None
