@@ -906,3 +906,29 @@ def test_cascade_anti_windup_settles_the_pitch_integral_at_zero(inner):
     e = float(ap.theta_cmd[0] - m["theta"][0])  # the height loop's pitch command tracks too
     assert abs(q_cmd[False]) == pytest.approx(Q_MAX, rel=1e-9)  # wound to a limit
     assert q_cmd[True] == pytest.approx(design.pitch.kp * e, rel=0.02)
+
+
+def test_cascade_anti_windup_back_calculates_the_height_loop_on_the_flares_signals():
+    """With the flare the height loop flies the fused pitch and the filtered blended sink, and
+    its back-calculation takes the same signals: an altimeter reading a steady 30 m (fresh
+    readings, ±1 µm) against a vertical velocity of 1 m/s down blends to a sink near 0, and the
+    height PI's applied output is the fused pitch less the segment's feed-forward and the rate
+    term on that sink, not on the 1 m/s."""
+    from aimc.autoland import Autopilot
+    from aimc.autoland.autopilot import _RATE_F, _SEG_FF, _THETA_EST
+    from aimc.controllers.pid import _UA
+
+    design = _DESIGN
+    m = _saturating_measurements(design)
+    m["vd"][:] = 1.0
+    wow = np.zeros(1, dtype=bool)
+    ap = Autopilot(design, "imc", batch=1, flare=True, anti_windup=True)
+    for i in range(round(5.0 / design.dt)):
+        m["agl"][:] = 30.0 + (1e-6 if i % 2 else -1e-6)
+        ap.step(m, wow)
+    st = ap._state
+    assert abs(st[_RATE_F, 0]) < 0.05  # the altimeter's derivative, not the 1 m/s
+    expected = st[_THETA_EST, 0] - st[_SEG_FF, 0] - ap.k_sink * st[_RATE_F, 0]
+    applied = ap.height._S[0, _UA]
+    assert applied == pytest.approx(expected, abs=1e-12)
+    assert abs(applied - (expected - ap.k_sink * (1.0 - st[_RATE_F, 0]))) > 0.5 * abs(ap.k_sink)

@@ -153,7 +153,8 @@ _CROSS, _COURSE, _ROLL, _ROLL_GROUND = range(4)
  _L_PF_A2) = range(37)
 # Entries of the commands kernel's constants (Autopilot._cmd).
 (_C_DT, _C_U_LO, _C_U_HI, _C_ANTI_WINDUP, _C_K_PITCH_RATE, _C_K_SINK, _C_RELEASE,
- _C_ELEVATOR_FF, _C_V_LAND, _C_AILERON, _C_WASHOUT, _C_YAW_DAMPER, _C_RUDDER, _C_STEER) = range(14)
+ _C_ELEVATOR_FF, _C_V_LAND, _C_AILERON, _C_WASHOUT, _C_YAW_DAMPER, _C_RUDDER, _C_STEER,
+ _C_FLARE) = range(15)
 
 
 def _biquad(tf: control.TransferFunction, dt: float) -> tuple[float, ...]:
@@ -311,9 +312,13 @@ def _commands(c, st, on_ground, u, theta, vd, q, chi, east, phi, psi, r, height,
             st[_STOP_TIME, m] = st[_STOP_TIME, m] + dt if at_stop else 0.0
             if st[_STOP_TIME, m] >= STOP_HOLD:
                 pid_applied(longitudinal[_PITCH][0], m, (1.0 + c[_C_K_PITCH_RATE]) * q[m])
-                # and the height PI the output that would have asked for the pitch flown
+                # and the height PI the output that would have asked for the pitch flown, on
+                # the signals the height loop flies (with the flare: the fused pitch and the
+                # filtered blended sink)
+                flown, rate = ((st[_THETA_EST, m], st[_RATE_F, m]) if c[_C_FLARE] > 0.0
+                               else (theta[m], vd[m]))
                 pid_applied(longitudinal[_HEIGHT][0], m,
-                            theta[m] - st[_SEG_FF, m] - c[_C_K_SINK] * vd[m])
+                            flown - st[_SEG_FF, m] - c[_C_K_SINK] * rate)
         # once the nose is down the elevator goes neutral: at roll-out speeds it has no
         # authority left and the pitch loops would only wind up
         out[m, C_ELEVATOR] = (0.0 if st[_T_GROUND, m] > c[_C_RELEASE]
@@ -528,11 +533,11 @@ class Autopilot:
                 lon[_L_PF_ON:_L_PF_A2 + 1] = [1.0, *_biquad(self.design.flare_prefilter,
                                                             self.dt)]
         self._lon = lon
-        cmd = np.zeros(14)
+        cmd = np.zeros(15)
         cmd[:] = [self.dt, self._u_lo, self._u_hi, float(self.anti_windup), self.k_pitch_rate,
                   self.k_sink, self._derotation + ELEVATOR_RELEASE, self.elevator_ff,
                   self._v_land, self.aileron_limit, self._washout, self.design.yaw_damper,
-                  self.rudder_limit, self.steer_limit]
+                  self.rudder_limit, self.steer_limit, float(fl is not None)]
         self._cmd = cmd
         self._track = np.array(track.height_numbers)
         self.commands = np.zeros((N, N_CMD))
