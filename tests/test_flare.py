@@ -141,7 +141,8 @@ def test_pitch_prefilter_cancels_the_pitch_loops_resonance(design):
 
 
 def test_pitch_prefilter_of_a_damped_loop_is_none():
-    """Nothing to cancel: a loop damped at ζ ≥ 1/√2, or without a complex pair."""
+    """Nothing to cancel: a loop damped at ζ ≥ 1/√2, or without a complex pair; nor below the
+    frequency it is to stay above."""
     from aimc.autoland.loop_design import pitch_prefilter
 
     assert pitch_prefilter(control.tf([9.0], [1.0, 4.5, 9.0])) is None  # ζ = 0.75
@@ -149,6 +150,9 @@ def test_pitch_prefilter_of_a_damped_loop_is_none():
     F = pitch_prefilter(control.tf([9.0], [1.0, 1.2, 9.0]))  # ζ = 0.2 at 3 rad/s
     assert np.ravel(F.num[0][0]) == pytest.approx([1.0, 1.2, 9.0])
     assert np.ravel(F.den[0][0]) == pytest.approx([1.0, 3.0 * math.sqrt(2.0), 9.0])
+    # a resonance below twice the crossover is left alone
+    assert pitch_prefilter(control.tf([9.0], [1.0, 1.2, 9.0]), above=3.01) is None
+    assert pitch_prefilter(control.tf([9.0], [1.0, 1.2, 9.0]), above=2.99) is not None
 
 
 def test_prefilter_coefficients_are_scipys_bilinear_discretisation(design):

@@ -471,11 +471,11 @@ def _flare_then(flare):
     assert_finite([flare.height(0.5), flare.sink_command(1.0, 0.5), flare.duration(0.5)])
 
 
-def _notch_numbers(pitch_loop, damping):
+def _notch_numbers(pitch_loop, damping, above):
     """The coefficients of pitch_prefilter's notch (none: nothing to cancel)."""
     from aimc.autoland.loop_design import pitch_prefilter
 
-    F = pitch_prefilter(pitch_loop, damping)
+    F = pitch_prefilter(pitch_loop, damping, above)
     return [] if F is None else np.concatenate([np.ravel(F.num[0][0]), np.ravel(F.den[0][0])])
 
 
@@ -487,8 +487,10 @@ LANDING_FUNCTIONS = {
                           pitch_prefilter=True),
               _flare_then),
     "Flare.duration": (lambda sink0: Flare().duration(sink0), dict(sink0=0.5), None),
-    "pitch_prefilter": (lambda pitch_loop, damping: _notch_numbers(pitch_loop, damping),
-                        dict(pitch_loop=control.tf([9.0], [1.0, 1.2, 9.0]), damping=0.7), None),
+    "pitch_prefilter": (lambda pitch_loop, damping, above: _notch_numbers(pitch_loop, damping,
+                                                                            above),
+                        dict(pitch_loop=control.tf([9.0], [1.0, 1.2, 9.0]), damping=0.7,
+                             above=1.0), None),
     "Runway": (Runway, dict(threshold=-300.0, length=2000.0, width=30.0), None),
     "wilson_interval": (wilson_interval, dict(k=3, n=10, z=1.96), None),
     "rice_touchdown_sink": (rice_touchdown_sink, dict(mean=0.5, std=0.3), None),

@@ -181,7 +181,8 @@ class Flare:
         Pass the flare's pitch command through the notch that takes the pitch loop's
         resonance out of its response (:func:`~aimc.autoland.loop_design.pitch_prefilter`):
         the Ziegler–Nichols pitch loop overshoots a step by 46 %, and the flare's command
-        rang the touchdown sink through it.
+        rang the touchdown sink through it. Only where the resonance lies well above the
+        sink-rate loop's crossover (:data:`~aimc.autoland.loop_design.PREFILTER_SEPARATION`).
     """
 
     min_height: float = 1.0

@@ -41,9 +41,10 @@ throttle on the sensor noise; the lateral loops diverged through the Dutch roll)
   near 6 rad/s, far above where the flare works. The flare's pitch command passes a notch
   (:func:`pitch_prefilter`) that cancels the closed pitch loop's resonance (on the shipped UAV
   ωn = 3.1 rad/s, ζ = 0.30: a step of pitch command overshoots by 46 %) and puts in its place
-  a pair of the same frequency damped at :data:`PREFILTER_DAMPING` (overshoot 3 %); the
-  sink-rate loop is placed on the model with the notch (gain margin 9.4 instead of 3.4 at
-  the default crossover).
+  a pair of the same frequency damped at :data:`PREFILTER_DAMPING` (overshoot 3 %), if the
+  resonance lies at least :data:`PREFILTER_SEPARATION` times above the sink-rate loop's
+  crossover; the sink-rate loop is placed on the model with the notch (gain margin 6.4
+  instead of 2.4 at the default crossover of 1 rad/s).
 
 The longitudinal loop models include the control surfaces' first-order lags and a digital delay
 of 1.5 control periods (half a period of zero-order hold plus one period of computation — a
@@ -102,6 +103,12 @@ SHALLOW_TRIM_FRACTION = 2.0 / 3.0
 #: Damping ratio of the pole pair that :func:`pitch_prefilter` puts in place of the pitch
 #: loop's resonance.
 PREFILTER_DAMPING = 1.0 / math.sqrt(2.0)
+#: The notch is put on the flare's pitch command only if the pitch loop's resonance lies at
+#: least this many times above the sink-rate loop's crossover: nearer, it would reshape the loop
+#: it is meant to leave alone (JSBSim's c172x: 1.09 rad/s against the crossover of 1 rad/s, where
+#: the notch made the sink-rate PI 2.6 times stronger and some light-turbulence landings floated
+#: a kilometre down the runway; the shipped UAV: 3.15 rad/s).
+PREFILTER_SEPARATION = 2.0
 
 
 class OwnModel:
@@ -274,12 +281,14 @@ def _output_tf(A, B, C_row, in_col) -> control.TransferFunction:
 
 
 def pitch_prefilter(pitch_loop: control.TransferFunction,
-                    damping: float = PREFILTER_DAMPING) -> control.TransferFunction | None:
+                    damping: float = PREFILTER_DAMPING,
+                    above: float = 0.0) -> control.TransferFunction | None:
     """The notch F(s) = (s² + 2ζ ωn s + ωn²) / (s² + 2ζ_d ωn s + ωn²) whose zeros cancel the
     resonance of the closed pitch loop ``pitch_loop`` (θ per θ command): the pole pair nearest
     the peak of |θ/θ_cmd(jω)|, of natural frequency ωn and damping ζ, replaced by a pair of the
     same frequency damped at ``damping`` ζ_d (unit DC gain). None if the resonance is already
-    damped at least as much, or the loop has no complex pole pair: nothing to cancel."""
+    damped at least as much, or the loop has no complex pole pair (nothing to cancel), or its
+    ωn is below ``above`` (rad/s)."""
     if not isinstance(pitch_loop, control.TransferFunction) or pitch_loop.ninputs != 1 \
             or pitch_loop.noutputs != 1:
         raise TypeError(f"pitch_loop must be a single-input single-output "
@@ -288,6 +297,7 @@ def pitch_prefilter(pitch_loop: control.TransferFunction,
         raise ValueError("pitch_loop must be a continuous-time transfer function; got one "
                          f"sampled at {pitch_loop.dt}")
     damping = _checks.in_range("damping", damping, 0.0, 10.0, low_open=True)
+    above = _checks.in_range("above", above, 0.0, 1e6)
     poles = np.asarray(pitch_loop.poles())
     if not np.all(np.isfinite(poles)) or np.any(poles.real >= 0.0):
         raise ValueError("pitch_loop must be a stable closed loop (every pole in the left "
@@ -299,7 +309,7 @@ def pitch_prefilter(pitch_loop: control.TransferFunction,
         return None
     pole = pairs[np.argmin(np.abs(pairs - 1j * peak))]
     wn, zeta = float(abs(pole)), float(-pole.real / abs(pole))
-    if zeta >= damping:
+    if zeta >= damping or wn < above:
         return None
     return control.tf([1.0, 2.0 * zeta * wn, wn**2], [1.0, 2.0 * damping * wn, wn**2])
 
@@ -404,7 +414,8 @@ def design_autopilot(params=None, dt: float = 0.02,
     height = _zn(P_h, dt, OUTER_RULE)
     P_climb = _closed(_closed(G_climb, Gq, Cq), P_theta, K_theta)  # ḣ per θ_cmd
     P_climb = P_climb * control.tf([1.0], [flare.sink_filter, 1.0])  # the measured sink's filter
-    prefilter = (pitch_prefilter(control.feedback(K_theta * P_theta, 1))
+    prefilter = (pitch_prefilter(control.feedback(K_theta * P_theta, 1),
+                                 above=PREFILTER_SEPARATION * flare.sink_crossover)
                  if flare.pitch_prefilter else None)
     if prefilter is not None:
         P_climb = P_climb * prefilter
