@@ -420,3 +420,31 @@ def test_landing_crab_in_a_crosswind(capsys):
 def test_flare_and_no_flare_are_exclusive(capsys):
     assert main(["landing", "--flare", "--no-flare"]) == 2
     assert "not allowed with" in capsys.readouterr().err
+
+
+def test_a_downdraft_at_the_flares_start_does_not_lock_the_pitch_up(design):
+    """A flare that starts sinking at 4 m/s (a downdraft at 3 m) has a feed-forward of about
+    g · 0.023 · (4 − 0.25) rad, some 5° of nose-up; once the aircraft climbs instead, the
+    sink-rate PI must be able to take it back: the pitch band bounds the PI and the
+    feed-forward together, so the pitch command comes down to the band's lower edge (the
+    nose-wheel-first attitude). With the PI bounded alone to the band the feed-forward stayed
+    in the command and the aircraft climbed away in moderate turbulence."""
+    from aimc.uav.sensors import SIGNALS as names
+
+    ap = Autopilot(design, "pid", batch=1, flare=True)
+    m = {k: np.zeros(1) for k in names}
+    m["theta"][:] = design.landing.theta
+    m["airspeed"][:] = m["ground_speed"][:] = m["vn"][:] = 45.0
+    north = ap.track.shallow_start - ap.shift + 50.0
+    h, dt = 5.0, design.dt
+    wow = np.zeros(1, dtype=bool)
+    for i in range(round(6.0 / dt)):
+        vd = 4.0 if i * dt < 0.6 else -2.0  # a downdraft into the flare, then a climb
+        h -= vd * dt
+        north += 45.0 * dt
+        m["vd"][:], m["height"][:], m["agl"][:], m["north"][:] = vd, h, h, north
+        ap.step(m, wow)
+    ff = design.sink_feed_forward * (ap._sink0[0] - ap.flare.sink_target)  # g ≈ 1 at 45 m/s
+    assert ap.flaring[0] and ap._sink0[0] > 2.5
+    assert ff > math.radians(3.0)  # the feed-forward the downdraft left
+    assert ap.theta_cmd[0] == pytest.approx(ap.flare_pitch[0], abs=math.radians(0.2))

@@ -256,10 +256,16 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
             S, prm = pids[_SINK]
             theta_sink = pid_sample(S, prm, m, -g * st[_SINK_CMD, m], -g * sink)
             th = theta_sink if flaring[m] else theta_air
-            pid_applied(S, m, th)
             if flaring[m]:
-                th = _limit(th + g * c[_L_SINK_FF] * (st[_SINK0, m] - st[_SINK_CMD, m]),
-                            c[_L_PITCH_LO], c[_L_PITCH_HI])
+                # the pitch band bounds the PI and the feed-forward together: the PI is told
+                # the share of the bounded sum it gave (it tracks it, tt = dt), so that it
+                # can take back a feed-forward that a downdraft at the flare's start made large
+                ff = g * c[_L_SINK_FF] * (st[_SINK0, m] - st[_SINK_CMD, m])
+                th = _limit(th + ff, c[_L_PITCH_LO], c[_L_PITCH_HI])
+                pid_applied(S, m, th - ff)
+            else:
+                pid_applied(S, m, th)
+            if flaring[m]:
                 if c[_L_PF_ON] > 0.0:
                     # the notch on the pitch command (loop_design.pitch_prefilter), transposed
                     # direct form II, started in its steady state on the first command
@@ -464,7 +470,10 @@ class Autopilot:
         nose_first, tail_strike = pitch_limits(af)
         self.flare_pitch = (max(THETA_LIMITS[0], nose_first),
                             min(THETA_LIMITS[1], tail_strike - TAIL_MARGIN))
-        self.sink = PID(design.sink, dt, batch=N, tt=dt, limits=self.flare_pitch)
+        # the PI's own range: the pitch band's width either way (the band bounds it with the
+        # feed-forward, in the kernel)
+        width = self.flare_pitch[1] - self.flare_pitch[0]
+        self.sink = PID(design.sink, dt, batch=N, tt=dt, limits=(-width, width))
         self.speed = PID(design.speed, dt, batch=N,
                          limits=(-self.throttle_ff, 1.0 - self.throttle_ff))
         ail = self.aileron_limit = af.aileron_limit
