@@ -263,9 +263,6 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
                 ff = g * c[_L_SINK_FF] * (st[_SINK0, m] - st[_SINK_CMD, m])
                 th = _limit(th + ff, c[_L_PITCH_LO], c[_L_PITCH_HI])
                 pid_applied(S, m, th - ff)
-            else:
-                pid_applied(S, m, th)
-            if flaring[m]:
                 if c[_L_PF_ON] > 0.0:
                     # the notch on the pitch command (loop_design.pitch_prefilter), transposed
                     # direct form II, started in its steady state on the first command
@@ -278,6 +275,8 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
                     st[_PF1, m] = b1 * th - a1 * y + st[_PF2, m]
                     st[_PF2, m] = b2 * th - a2 * y
                     th = _limit(y, c[_L_PITCH_LO], c[_L_PITCH_HI])
+            else:
+                pid_applied(S, m, th)
             retard = 0.0
             if c[_L_THROTTLE_TIME] > 0:
                 retard = np.maximum(1.0 - t / c[_L_THROTTLE_TIME], 0.0)
