@@ -11,8 +11,12 @@ With the flare (``flare=True``, :mod:`aimc.autoland.flare`) the glide path is mo
 flare's distance and, on the shallow segment below the flare height, the height loop gives way
 to the sink-rate loop::
 
-    −s_cmd − ḣ ─PI × V_land/V→ θ_cmd   s_cmd from the sink at the flare's start to s_td
+    −s_cmd − ḣ ─PI × V_land/V→ (+ feed-forward, bounded to the pitch band) ─notch→ θ_cmd
     throttle: from its value at the flare's start to idle over ``throttle_time``
+
+(s_cmd from the sink at the flare's start to s_td; the pitch band bounds the PI and the
+feed-forward together, the PI tracking its share of the bounded sum; the notch is the design's
+:attr:`~aimc.autoland.loop_design.AutopilotDesign.flare_prefilter`, where there is one.)
 
 The main wheels' height is h + x sin θ − z cos θ cos φ from the centre of gravity's height h
 and the mean main-wheel point (x, z) in body axes (:func:`wheel_height`). With the flare the

@@ -202,7 +202,8 @@ class AutopilotDesign:
         θ-loop output with the pitch-rate loop closed; ``"height"``: h per height-loop output
         with the pitch loops closed; ``"inner"``: the internal model with the sampling delay),
         for checking the ultimate points with any frequency-response tool; ``"climb"``: ḣ per
-        pitch command with the pitch loops closed, the sink-rate loop's plant.
+        pitch command with the pitch loops closed, the measured sink's low-pass and the
+        notch (:attr:`flare_prefilter`, where there is one), the sink-rate loop's plant.
     """
 
     dt: float
