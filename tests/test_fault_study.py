@@ -48,7 +48,7 @@ def test_summary_rates_and_the_comparison_by_hand():
     assert c["AIMC − IMC (points)"] == -3.0
     assert c["combined 95 % (points)"] == pytest.approx(half)
     assert c["AIMC below IMC beyond it"] is (3.0 > half)
-    assert c["PID safe %"] == 50.0 and math.isnan(c["AIMC + anti-windup safe %"])
+    assert c["PID safe %"] == 50.0 and math.isnan(c["AIMC without anti-windup safe %"])
 
 
 def test_gains_are_medians_over_the_landings():

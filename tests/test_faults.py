@@ -5,6 +5,7 @@ forces and moments worked by hand from the flight model's equations, the measure
 noise-free aircraft against its true state, the trigger rule step by step, the full
 longitudinal linearisation through python-control."""
 
+import inspect
 import math
 
 import control
@@ -906,6 +907,12 @@ def test_cascade_anti_windup_settles_the_pitch_integral_at_zero(inner):
     e = float(ap.theta_cmd[0] - m["theta"][0])  # the height loop's pitch command tracks too
     assert abs(q_cmd[False]) == pytest.approx(Q_MAX, rel=1e-9)  # wound to a limit
     assert q_cmd[True] == pytest.approx(design.pitch.kp * e, rel=0.02)
+    # the autopilot flies it by default, and so does fly
+    ap = Autopilot(design, inner, batch=1)
+    for _ in range(round(20.0 / design.dt)):
+        ap.step(m, wow)
+    assert float(ap.q_cmd[0]) == q_cmd[True]
+    assert inspect.signature(fly).parameters["anti_windup"].default is True
 
 
 def test_cascade_anti_windup_back_calculates_the_height_loop_on_the_flares_signals():

@@ -448,3 +448,31 @@ def test_a_downdraft_at_the_flares_start_does_not_lock_the_pitch_up(design):
     assert ap.flaring[0] and ap._sink0[0] > 2.5
     assert ff > math.radians(3.0)  # the feed-forward the downdraft left
     assert ap.theta_cmd[0] == pytest.approx(ap.flare_pitch[0], abs=math.radians(0.2))
+
+
+@pytest.mark.parametrize("flare", [True, False])
+def test_derotation_brings_the_pitch_command_to_the_ground_attitude(design, flare):
+    """From the first weight on wheels the pitch command goes linearly from the pitch at that
+    moment to the ground attitude (−1°) over the derotation time, by hand: 0.05 s with the
+    flare (``Flare.derotation_time``), 0.5 s on Table 2's track (``GROUND_PITCH_RAMP``). The
+    pitch is held steady in the air long enough for the flare's pitch filter to read it."""
+    from aimc.autoland.autopilot import GROUND_PITCH_RAMP, THETA_GROUND
+    from aimc.uav.sensors import SIGNALS as names
+
+    assert Flare().derotation_time == 0.05
+    ap = Autopilot(design, "aimc", batch=1, flare=flare)
+    m = {k: np.zeros(1) for k in names}
+    theta = math.radians(4.0)
+    m["theta"][:] = theta
+    m["airspeed"][:] = m["ground_speed"][:] = m["vn"][:] = 40.0
+    m["height"][:] = m["agl"][:] = 0.6
+    m["north"][:] = 0.0
+    for i in range(round(30.0 / design.dt)):
+        m["agl"][:] = 0.6 + (1e-6 if i % 2 else -1e-6)  # fresh readings
+        ap.step(m, np.zeros(1, dtype=bool))
+    ramp = Flare().derotation_time if flare else GROUND_PITCH_RAMP
+    for k in range(1, round(ramp / design.dt) + 4):
+        ap.step(m, np.ones(1, dtype=bool))
+        f = min(k * design.dt / ramp, 1.0)
+        expected = theta + (THETA_GROUND - theta) * f
+        assert ap.theta_cmd[0] == pytest.approx(expected, abs=1e-6), k

@@ -40,7 +40,7 @@ straighten the aircraft.
 
 On the ground (from the first weight-on-wheels): throttle idle, the pitch command ramps to −1°
 (nose wheel pressed down, lift off the wing) over 0.5 s (the flare's ``derotation_time``,
-0.15 s, with the flare), then the elevator goes neutral; brakes on after 1 s; the ailerons hold
+0.05 s, with the flare), then the elevator goes neutral; brakes on after 1 s; the ailerons hold
 the wings level with the roll loop's gains scheduled on dynamic pressure and an integral
 against the crosswind's rolling moment; the nose wheel and the rudder steer the heading toward
 the centreline.
@@ -397,12 +397,14 @@ class Autopilot:
         Number of aircraft: measurements and commands have a leading axis of this length.
     flare : bool, default False
         Fly the flare of ``design.flare`` (False: Table 2's track exactly, as the paper).
-    anti_windup : bool, default False
+    anti_windup : bool, default True
         Cascade anti-windup: once the inner loop's output (the elevator) has been on a stop for
         :data:`STOP_HOLD`, the pitch PI tracks the output that would have commanded the pitch
         rate flown and the height PI the one that would have commanded the pitch flown (their
         back-calculation, :meth:`~aimc.PID.applied`), instead of winding up against an elevator
-        that cannot move further (docs/faults.md measures it).
+        that cannot move further (docs/faults.md measures it). False: the PIs as in the
+        paper, which wind up while the elevator is on a stop (Table 2's track never puts it
+        there: Table 3 is the same either way).
 
     Attributes
     ----------
@@ -420,7 +422,7 @@ class Autopilot:
 
     def __init__(self, design: AutopilotDesign, inner: str = "aimc",
                  track: StandardTrack | None = None, aimc_options: dict | None = None, *,
-                 batch: int = 1, flare: bool = False, anti_windup: bool = False):
+                 batch: int = 1, flare: bool = False, anti_windup: bool = True):
         self.design = design
         self.inner_kind = _checks.choice("inner", inner, INNER)
         self.track = track or StandardTrack()

@@ -59,10 +59,15 @@ the numbers measured are in ``docs/flare.md``):
 * ``sink_filter`` = 0.1 s: the sink rate the flare starts from and flies is the measured
   vertical speed through a first-order low-pass of this time constant (the sensor's 0.1 m/s
   of white noise at 50 Hz falls to about 0.03 m/s); the lag is in the loop model.
-* ``derotation_time`` = 0.15 s: after touchdown the pitch command comes down to the ground
-  attitude in this time (Table 2's track keeps 0.5 s). Landing slower and softer, the aircraft
-  keeps more of its lift at touchdown, and with 0.5 s 10–13 % of the light-turbulence
-  landings left the runway again by more than 5 cm; with 0.15 s 0.5–1 %.
+* ``derotation_time`` = 0.05 s: after touchdown the pitch command comes down to the ground
+  attitude in this time (Table 2's track keeps 0.5 s): in effect a step, the pitch-rate
+  command's limit (20°/s) setting how fast the nose comes down. Landing slower and softer, the
+  aircraft keeps most of its lift at touchdown, and a gust lifts the wheels off again until
+  the nose is down. Of 1,000 AIMC landings a wind in light turbulence more than 5 cm off again
+  (calm, windward, headwind): 10–13 % with 0.5 s, 0.9 / 1.1 / 1.3 % with 0.15 s and 0.1 / 0.4 /
+  0.6 % with 0.05 s (seeds 1–1000; on seeds 2001–3000 2.4 / 1.1 / 1.5 against 1.2 / 0.6 /
+  0.5 %); the nose wheel meets the runway no harder (its sink at contact 0.39–0.41 m/s on
+  average and at most 1.0–1.05 m/s with either, 200 landings a wind).
 * ``law`` = ``"time"``: the command above. The height law (``"height"``, :func:`height_sink`)
   ties the command to the measured height instead, which pins the touchdown point better and
   lands softer in still air but harder in turbulence, where a gust that lifts the aircraft
@@ -193,7 +198,7 @@ class Flare:
     min_airspeed: float = 1.2
     sink_crossover: float = 1.0
     sink_filter: float = 0.1
-    derotation_time: float = 0.15
+    derotation_time: float = 0.05
     law: str = "time"
     altimeter_blend: float = 5.0
     attitude_blend: float = 1.0

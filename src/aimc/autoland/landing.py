@@ -385,7 +385,7 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         t_max: float = 160.0, record: bool = True, dt: float = 0.01,
         aimc_options: dict | None = None, sensor_noise: bool = True,
         flare: bool = True, runway: Runway | None = None, faults=None,
-        anti_windup: bool = False, engine: str = "aimc", aircraft=None) -> LandingResult:
+        anti_windup: bool = True, engine: str = "aimc", aircraft=None) -> LandingResult:
     """Fly the standard track to a stop.
 
     Parameters
@@ -425,8 +425,9 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         In-flight faults (:mod:`aimc.uav.faults`), e.g.
         ``[ElevatorEffectiveness(0.5, at_height=30.0), GyroBias(0.01, at_time=40.0)]``, or
         :func:`~aimc.uav.faults.parse_faults` of the command-line form.
-    anti_windup : bool, default False
-        The autopilot's cascade anti-windup (:class:`~aimc.autoland.Autopilot`).
+    anti_windup : bool, default True
+        The autopilot's cascade anti-windup (:class:`~aimc.autoland.Autopilot`); False lets
+        the pitch and height PIs wind up while the elevator is on a stop.
     engine : {"aimc", "jsbsim"}, default "aimc"
         The flight-dynamics engine: our 6-DOF model (:class:`~aimc.uav.Aircraft`) or JSBSim
         (:class:`~aimc.jsbsim.fleet.JSBSimFleet`), which starts each member trimmed by JSBSim

@@ -36,8 +36,10 @@ DEFAULT_FAULTS = ("elevator=0.5@h=30", "elevator=1.8@h=30", "elevator-rate=0.3@h
                   "gyro-bias=0.02@h=30", "gyro-dropout=1@h=5", "altimeter-bias=0.5@t=0")
 CONTROLLERS = ("imc", "aimc", "pid")
 #: The cells of a fault: (controller, the autopilot's cascade anti-windup), each controller as
-#: the autopilot flies it by default, and AIMC with the anti-windup beside.
-CELLS = (("imc", False), ("aimc", False), ("pid", False), ("aimc", True))
+#: the autopilot flies it by default (the anti-windup on), and AIMC without it beside.
+CELLS = (("imc", True), ("aimc", True), ("pid", True), ("aimc", False))
+#: The label's suffix of a cell flown without the cascade anti-windup.
+NO_ANTI_WINDUP = " without anti-windup"
 #: A safe landing touches down at most this fast (m/s).
 SAFE_SINK = 1.5
 #: Landings flown in one batch (recording AIMC's gains costs memory in proportion).
@@ -77,9 +79,10 @@ def _gains(res, member: int, w_loop: float) -> dict:
 
 def run_cell(spec: str, controller: str, n: int = 200, seed: int = 1, *,
              turbulence: str = "light", wind=(0.0, 0.0, 0.0), design=None,
-             anti_windup: bool = False) -> tuple[dict, list]:
-    """One cell: ``n`` landings of ``controller`` with the faults of ``spec`` (and the cascade
-    anti-windup if asked); returns its row (:func:`summarise`) and the touchdown metrics."""
+             anti_windup: bool = True) -> tuple[dict, list]:
+    """One cell: ``n`` landings of ``controller`` with the faults of ``spec`` (with the cascade
+    anti-windup unless told not to); returns its row (:func:`summarise`) and the touchdown
+    metrics."""
     n = _checks.integer("n", n, minimum=1)
     design = design or design_autopilot()
     faults = parse_faults(spec)
@@ -91,7 +94,7 @@ def run_cell(spec: str, controller: str, n: int = 200, seed: int = 1, *,
         metrics += res.metrics
         if controller == "aimc":
             gains += [_gains(res, i, 1.0 / design.lam_q) for i in range(size)]
-    label = controller.upper() + (" + anti-windup" if anti_windup else "")
+    label = controller.upper() + ("" if anti_windup else NO_ANTI_WINDUP)
     return summarise(spec, label, metrics, gains), metrics
 
 
@@ -162,10 +165,10 @@ def comparisons(rows: list[dict]) -> list[dict]:
                           (i["safe high"] - i["safe low"]) / 2)
         diff = a["safe %"] - i["safe %"]
         p = by.get((spec, "PID"))
-        w = by.get((spec, "AIMC + anti-windup"))
+        w = by.get((spec, "AIMC" + NO_ANTI_WINDUP))
         out.append({"fault": spec, "AIMC safe %": a["safe %"], "IMC safe %": i["safe %"],
                     "PID safe %": p["safe %"] if p else math.nan,
-                    "AIMC + anti-windup safe %": w["safe %"] if w else math.nan,
+                    "AIMC" + NO_ANTI_WINDUP + " safe %": w["safe %"] if w else math.nan,
                     "AIMC − IMC (points)": diff, "combined 95 % (points)": half,
                     "AIMC below IMC beyond it": bool(diff < -half)})
     return out
