@@ -403,8 +403,8 @@ class Autopilot:
         rate flown and the height PI the one that would have commanded the pitch flown (their
         back-calculation, :meth:`~aimc.PID.applied`), instead of winding up against an elevator
         that cannot move further (docs/faults.md measures it). False: the PIs as in the
-        paper, which wind up while the elevator is on a stop (Table 2's track never puts it
-        there: Table 3 is the same either way).
+        paper, which wind up while the elevator is on a stop (Table 3's still-air landings
+        never put it there and are the same either way).
 
     Attributes
     ----------
