@@ -6,6 +6,7 @@ noise-free aircraft against its true state, the trigger rule step by step, the f
 longitudinal linearisation through python-control."""
 
 import inspect
+import json
 import math
 
 import control
@@ -939,3 +940,25 @@ def test_cascade_anti_windup_back_calculates_the_height_loop_on_the_flares_signa
     applied = ap.height._S[0, _UA]
     assert applied == pytest.approx(expected, abs=1e-12)
     assert abs(applied - (expected - ap.k_sink * (1.0 - st[_RATE_F, 0]))) > 0.5 * abs(ap.k_sink)
+
+
+def test_landing_cli_flies_the_anti_windup_unless_told_not_to(capsys):
+    """``aimc landing`` passes ``--anti-windup`` (the default) and ``--no-anti-windup`` to
+    ``fly``: with the weak elevator fixed IMC's elevator sits on its stops, so the two fly
+    differently, each as ``fly`` does with the same setting; the two flags exclude each other."""
+    from aimc.cli import main
+    from aimc.uav.faults import parse_faults
+
+    faults = parse_faults("elevator=0.5@h=30")
+    sinks = {}
+    for flag, on in (([], True), (["--no-anti-windup"], False), (["--anti-windup"], True)):
+        assert main(["landing", "--controller", "imc", "--fault", "elevator=0.5@h=30",
+                     "--json", *flag]) == 0
+        out = json.loads(capsys.readouterr().out)
+        assert out["anti_windup"] is on
+        direct = fly("imc", faults=faults, anti_windup=on, record=False).metrics[0]
+        assert out["sink_rate"] == pytest.approx(direct["sink_rate"], rel=1e-12)
+        sinks[on] = out["sink_rate"]
+    assert sinks[True] != sinks[False]
+    assert main(["landing", "--anti-windup", "--no-anti-windup"]) == 2
+    assert "not allowed with" in capsys.readouterr().err

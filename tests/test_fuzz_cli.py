@@ -664,6 +664,7 @@ OPTIONS = {
     "landing": {"--controller": choice(("imc", "aimc", "pid")), "--wind": WIND,
                 "--turbulence": choice(("none", "light", "moderate", "severe")),
                 "--seed": SEED, "--out": None, "--flare": None, "--no-flare": None,
+                "--anti-windup": None, "--no-anti-windup": None,
                 "--fault": FAULT, "--engine": choice(("aimc", "jsbsim")),
                 "--aircraft": AIRCRAFT},
     "reproduce": {"--landings": integer(1, 10**5), "--out": None},
@@ -686,9 +687,11 @@ def draw_command_line(data, command: str, suspect: str):
         if option != suspect.partition("=")[0] and not data.draw(st.booleans(),
                                                                  label=f"{option}?"):
             continue
-        if option in ("--flare", "--no-flare"):
-            # one of the two (they exclude each other: tests/test_flare.py)
-            if not {"--flare", "--no-flare"} & set(argv):
+        if option in ("--flare", "--no-flare", "--anti-windup", "--no-anti-windup"):
+            # one of each pair (they exclude each other: tests/test_flare.py, test_faults.py)
+            pair = {option, option.replace("--no-", "--") if "--no-" in option
+                    else option.replace("--", "--no-", 1)}
+            if not pair & set(argv):
                 argv.append(option)
         elif option == "--history":
             argv.append("--history")

@@ -460,6 +460,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="flare before touchdown (the default)")
     fl.add_argument("--no-flare", dest="flare", action="store_false",
                     help="fly Table 2's track exactly, as the paper (no flare)")
+    aw = la.add_mutually_exclusive_group()
+    aw.add_argument("--anti-windup", dest="anti_windup", action="store_true", default=True,
+                    help="the cascade anti-windup: the pitch and height PIs track what was "
+                         "flown while the elevator is on a stop (the default)")
+    aw.add_argument("--no-anti-windup", dest="anti_windup", action="store_false",
+                    help="let the pitch and height PIs wind up while the elevator is on a stop, "
+                         "as the paper's PIs do")
     la.add_argument("--fault", type=fault_spec, action="append", default=[],
                     metavar="KIND=VALUE@t=S|@h=M",
                     help="an in-flight fault at a time (s) or a height (m), repeatable, e.g. "
@@ -750,13 +757,14 @@ def cmd_landing(args) -> int:
 
     aircraft = None if getattr(args, "jsbsim", None) is None else args.aircraft
     res = fly(args.controller, args.wind, args.turbulence, seed=args.seed, flare=args.flare,
-              faults=args.fault, engine=args.engine, aircraft=aircraft)
+              faults=args.fault, engine=args.engine, aircraft=aircraft,
+              anti_windup=args.anti_windup)
     m = res.metrics[0]
     faults = [{"fault": f.spec, "time": float(res.fault_times[i, 0])}
               for i, f in enumerate(res.faults)]
     out = {"controller": args.controller, "engine": args.engine, "aircraft": aircraft,
            "wind": list(res.wind), "turbulence": args.turbulence, "seed": args.seed,
-           "flare": args.flare, "faults": faults, **m}
+           "flare": args.flare, "anti_windup": args.anti_windup, "faults": faults, **m}
     failure = None
     if args.out:
         try:
