@@ -157,8 +157,7 @@ _CROSS, _COURSE, _ROLL, _ROLL_GROUND = range(4)
  _L_PF_A2) = range(37)
 # Entries of the commands kernel's constants (Autopilot._cmd).
 (_C_DT, _C_U_LO, _C_U_HI, _C_ANTI_WINDUP, _C_K_PITCH_RATE, _C_K_SINK, _C_RELEASE,
- _C_ELEVATOR_FF, _C_V_LAND, _C_AILERON, _C_WASHOUT, _C_YAW_DAMPER, _C_RUDDER, _C_STEER,
- _C_FLARE) = range(15)
+ _C_ELEVATOR_FF, _C_V_LAND, _C_AILERON, _C_WASHOUT, _C_YAW_DAMPER, _C_RUDDER, _C_STEER) = range(14)
 
 
 def _biquad(tf: control.TransferFunction, dt: float) -> tuple[float, ...]:
@@ -202,7 +201,9 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
             st[_SINK_F, m] += c[_L_SINK_A] * (sink_m - st[_SINK_F, m])
             st[_RATE_F, m] += c[_L_RATE_A] * (sink_m - st[_RATE_F, m])
         else:
+            # without the flare the loops fly the raw pitch and vertical velocity
             st[_THETA_EST, m] = th
+            st[_RATE_F, m] = vd[m]
         if wow[m] and not on_ground[m]:
             st[_THETA_TOUCH, m] = th
         on_ground[m] = on_ground[m] or wow[m]
@@ -219,8 +220,7 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
         st[_H_MEAS, m] = h_meas
         # −kp td dh/dt, dh/dt = −vd (with the flare: the blended sink through the design's
         # derivative filter)
-        st[_THETA_AIR, m] = seg_ff + height_out + c[_L_K_SINK] * (st[_RATE_F, m] if flare
-                                                                  else vd[m])
+        st[_THETA_AIR, m] = seg_ff + height_out + c[_L_K_SINK] * st[_RATE_F, m]
         v_meas = ground_speed[m] if not on_ground[m] else c[_L_GROUND_SPEED]
         S, prm = pids[_SPEED]
         st[_THR_AIR, m] = c[_L_THR_FF] + pid_sample(S, prm, m, c[_L_GROUND_SPEED], v_meas)
@@ -324,10 +324,8 @@ def _commands(c, st, on_ground, u, theta, vd, q, chi, east, phi, psi, r, height,
                 # and the height PI the output that would have asked for the pitch flown, on
                 # the signals the height loop flies (with the flare: the fused pitch and the
                 # filtered blended sink)
-                flown, rate = ((st[_THETA_EST, m], st[_RATE_F, m]) if c[_C_FLARE] > 0.0
-                               else (theta[m], vd[m]))
                 pid_applied(longitudinal[_HEIGHT][0], m,
-                            flown - st[_SEG_FF, m] - c[_C_K_SINK] * rate)
+                            st[_THETA_EST, m] - st[_SEG_FF, m] - c[_C_K_SINK] * st[_RATE_F, m])
         # once the nose is down the elevator goes neutral: at roll-out speeds it has no
         # authority left and the pitch loops would only wind up
         out[m, C_ELEVATOR] = (0.0 if st[_T_GROUND, m] > c[_C_RELEASE]
@@ -547,11 +545,11 @@ class Autopilot:
                 lon[_L_PF_ON:_L_PF_A2 + 1] = [1.0, *_biquad(self.design.flare_prefilter,
                                                             self.dt)]
         self._lon = lon
-        cmd = np.zeros(15)
+        cmd = np.zeros(14)
         cmd[:] = [self.dt, self._u_lo, self._u_hi, float(self.anti_windup), self.k_pitch_rate,
                   self.k_sink, self._derotation + ELEVATOR_RELEASE, self.elevator_ff,
                   self._v_land, self.aileron_limit, self._washout, self.design.yaw_damper,
-                  self.rudder_limit, self.steer_limit, float(fl is not None)]
+                  self.rudder_limit, self.steer_limit]
         self._cmd = cmd
         self._track = np.array(track.height_numbers)
         self.commands = np.zeros((N, N_CMD))
