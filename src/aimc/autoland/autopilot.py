@@ -43,7 +43,7 @@ On the ground (from the first weight-on-wheels): throttle idle, the pitch comman
 0.05 s, with the flare), then the elevator goes neutral; brakes on after 1 s; the ailerons hold
 the wings level with the roll loop's gains scheduled on dynamic pressure and an integral
 against the crosswind's rolling moment; the nose wheel and the rudder steer the heading toward
-the centreline.
+the centreline, the nose wheel with yaw-rate damping (:data:`NOSE_STEER_DAMPING`).
 
 The feed-forward terms come from still-air trims at the track's ground speed (as airspeed):
 δe_ff, δT_ff and the steep segment's θ_ff from the design's landing condition (the track's steep
@@ -106,6 +106,14 @@ THETA_GROUND = math.radians(-1.0)  # pitch command on the ground: nose wheel pre
 BRAKE_DELAY = 1.0  # s
 ELEVATOR_RELEASE = 0.5  # s after the derotation
 NOSE_STEER_GAIN = 1.0  # nose-wheel angle per heading error
+#: Yaw-rate damping of the nose-wheel steering (s): δn = k (ψ_cmd − ψ) − k_r r with k =
+#: :data:`NOSE_STEER_GAIN`. Rolling without slip the wheels yaw the aircraft at r = V δn / L (L the
+#: wheelbase), so the heading follows ψ_cmd with the time constant (L / V + k_r) / k: about k_r / k
+#: at roll-out speeds (L / V = 0.03 s at 45 m/s on the shipped UAV) instead of L / (V k), which
+#: there is shorter than the control period. k_r / k is the rudder's steering law's own ratio
+#: (0.5 / 2). Without it a crabbed touchdown in gusts set off a heading oscillation that grew into
+#: a ground loop (docs/flare.md, "The roll-out").
+NOSE_STEER_DAMPING = 0.25
 AILERON_SCHEDULE_MAX = 10.0
 #: Height (m) of the centre of gravity below which the ground roll loop runs (tracking the
 #: aileron flown until touchdown).
@@ -368,7 +376,8 @@ def _commands(c, st, on_ground, u, theta, vd, q, chi, east, phi, psi, r, height,
         steer_rudder = -2.0 * heading_err + 0.5 * r[m]
         out[m, C_RUDDER] = _limit(yaw_damper if air else steer_rudder, -c[_C_RUDDER],
                                   c[_C_RUDDER])
-        out[m, C_NOSE_STEER] = 0.0 if air else _limit(NOSE_STEER_GAIN * heading_err,
+        nose = NOSE_STEER_GAIN * heading_err - NOSE_STEER_DAMPING * r[m]
+        out[m, C_NOSE_STEER] = 0.0 if air else _limit(nose,
                                                       -c[_C_STEER], c[_C_STEER])
 def _pi(g):
     """The proportional and integral part of a PID."""
