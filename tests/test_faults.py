@@ -945,7 +945,8 @@ def test_cascade_anti_windup_back_calculates_the_height_loop_on_the_flares_signa
 def test_landing_cli_flies_the_anti_windup_unless_told_not_to(capsys):
     """``aimc landing`` passes ``--anti-windup`` (the default) and ``--no-anti-windup`` to
     ``fly``: with the weak elevator fixed IMC's elevator sits on its stops, so the two fly
-    differently, each as ``fly`` does with the same setting; the two flags exclude each other."""
+    differently, each as ``fly`` does with the same setting, and ``fly`` unasked as with it on;
+    the two flags exclude each other."""
     from aimc.cli import main
     from aimc.uav.faults import parse_faults
 
@@ -960,5 +961,8 @@ def test_landing_cli_flies_the_anti_windup_unless_told_not_to(capsys):
         assert out["sink_rate"] == pytest.approx(direct["sink_rate"], rel=1e-12)
         sinks[on] = out["sink_rate"]
     assert sinks[True] != sinks[False]
+    # and fly's own default is the anti-windup: unasked, it flies as with anti_windup=True
+    assert fly("imc", faults=faults, record=False).metrics[0]["sink_rate"] == pytest.approx(
+        sinks[True], rel=1e-12)
     assert main(["landing", "--anti-windup", "--no-anti-windup"]) == 2
     assert "not allowed with" in capsys.readouterr().err

@@ -155,6 +155,17 @@ def test_pitch_prefilter_of_a_damped_loop_is_none():
     assert pitch_prefilter(control.tf([9.0], [1.0, 1.2, 9.0]), above=2.99) is not None
 
 
+def test_design_report_carries_the_notch(design):
+    """``AutopilotDesign.as_dict`` (JSON-serialisable) holds the notch's coefficients, None
+    without one."""
+    d = json.loads(json.dumps(design.as_dict()))
+    F = design.flare_prefilter
+    assert d["flare_prefilter"]["num"] == pytest.approx(np.ravel(F.num[0][0]), rel=1e-15)
+    assert d["flare_prefilter"]["den"] == pytest.approx(np.ravel(F.den[0][0]), rel=1e-15)
+    plain = design_autopilot(flare=Flare(pitch_prefilter=False))
+    assert json.loads(json.dumps(plain.as_dict()))["flare_prefilter"] is None
+
+
 def test_prefilter_coefficients_are_scipys_bilinear_discretisation(design):
     from scipy.signal import cont2discrete
 

@@ -241,6 +241,10 @@ class AutopilotDesign:
                "arx_nominal": {"a": self.arx_nominal.a.tolist(), "b": self.arx_nominal.b.tolist(),
                                "nk": self.arx_nominal.nk}}
         out["flare"] = dict(vars(self.flare))
+        pf = self.flare_prefilter
+        out["flare_prefilter"] = (None if pf is None else
+                                  {"num": np.ravel(pf.num[0][0]).tolist(),
+                                   "den": np.ravel(pf.den[0][0]).tolist()})
         for name in ("inner_pid", "pitch", "height", "speed", "roll", "course", "track", "sink"):
             g = getattr(self, name)
             out[name] = {"kp": g.kp, "ti": g.ti, "td": g.td, "tau_f": g.tau_f}
