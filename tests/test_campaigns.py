@@ -417,8 +417,12 @@ def test_an_interrupted_run_keeps_every_finished_landing_and_a_rerun_completes(t
            "campaign", "run", str(path), "--out", str(out), "--workers", "1", "--chunk", "2",
            "--quiet"]
     env = {**os.environ, "MPLBACKEND": "Agg"}
+    # SIGINT at its default in the run, as for a program in a terminal's foreground: a job a
+    # non-interactive shell starts in the background (a CI runner's test suite, say) inherits
+    # SIGINT ignored, and a Python program keeps ignoring it
     proc = subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 240
     while time.time() < deadline and proc.poll() is None and not any(
             (out / "results").glob("*.parquet") if (out / "results").is_dir() else []):
