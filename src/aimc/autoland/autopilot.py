@@ -377,8 +377,9 @@ def _commands(c, st, on_ground, u, theta, vd, q, chi, east, phi, psi, r, height,
         out[m, C_RUDDER] = _limit(yaw_damper if air else steer_rudder, -c[_C_RUDDER],
                                   c[_C_RUDDER])
         nose = NOSE_STEER_GAIN * heading_err - NOSE_STEER_DAMPING * r[m]
-        out[m, C_NOSE_STEER] = 0.0 if air else _limit(nose,
-                                                      -c[_C_STEER], c[_C_STEER])
+        out[m, C_NOSE_STEER] = 0.0 if air else _limit(nose, -c[_C_STEER], c[_C_STEER])
+
+
 def _pi(g):
     """The proportional and integral part of a PID."""
     return PIDGains(g.kp, g.ti)
