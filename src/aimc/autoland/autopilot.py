@@ -106,14 +106,18 @@ THETA_GROUND = math.radians(-1.0)  # pitch command on the ground: nose wheel pre
 BRAKE_DELAY = 1.0  # s
 ELEVATOR_RELEASE = 0.5  # s after the derotation
 NOSE_STEER_GAIN = 1.0  # nose-wheel angle per heading error
+#: The rudder's steering on the ground: δr = −RUDDER_STEER_GAIN (ψ_cmd − ψ) + RUDDER_STEER_DAMPING r
+#: (positive rudder yaws the nose left).
+RUDDER_STEER_GAIN = 2.0
+RUDDER_STEER_DAMPING = 0.5  # rudder (rad) per yaw rate (rad/s)
 #: Yaw-rate damping of the nose-wheel steering (s): δn = k (ψ_cmd − ψ) − k_r r with k =
 #: :data:`NOSE_STEER_GAIN`. Rolling without slip the wheels yaw the aircraft at r = V δn / L (L the
 #: wheelbase), so the heading follows ψ_cmd with the time constant (L / V + k_r) / k: about k_r / k
 #: at roll-out speeds (L / V = 0.03 s at 45 m/s on the shipped UAV) instead of L / (V k), which
-#: there is shorter than the control period. k_r / k is the rudder's steering law's own ratio
-#: (0.5 / 2). Without it a crabbed touchdown in gusts set off a heading oscillation that grew into
-#: a ground loop (docs/flare.md, "The roll-out").
-NOSE_STEER_DAMPING = 0.25
+#: there is shorter than the control period. k_r / k is the rudder's steering law's own ratio,
+#: RUDDER_STEER_DAMPING / RUDDER_STEER_GAIN (0.25 s). Without it a crabbed touchdown in gusts
+#: set off a heading oscillation that grew into a ground loop (docs/flare.md, "The roll-out").
+NOSE_STEER_DAMPING = NOSE_STEER_GAIN * RUDDER_STEER_DAMPING / RUDDER_STEER_GAIN
 AILERON_SCHEDULE_MAX = 10.0
 #: Height (m) of the centre of gravity below which the ground roll loop runs (tracking the
 #: aileron flown until touchdown).
@@ -373,7 +377,7 @@ def _commands(c, st, on_ground, u, theta, vd, q, chi, east, phi, psi, r, height,
         # on the ground: steer the heading (toward the centreline) with the nose wheel, and
         # with the rudder while it still has authority
         heading_err = _wrap(_limit(-0.02 * east[m], -0.1, 0.1) - psi[m])
-        steer_rudder = -2.0 * heading_err + 0.5 * r[m]
+        steer_rudder = -RUDDER_STEER_GAIN * heading_err + RUDDER_STEER_DAMPING * r[m]
         out[m, C_RUDDER] = _limit(yaw_damper if air else steer_rudder, -c[_C_RUDDER],
                                   c[_C_RUDDER])
         nose = NOSE_STEER_GAIN * heading_err - NOSE_STEER_DAMPING * r[m]
