@@ -110,6 +110,10 @@ def test_the_c172x_lands_calm_within_the_targets_with_our_engine_s_keys(c172x_la
     assert abs(r["y"]) <= 2.0  # the project's targets for a calm landing
     assert r["sink_rate"] <= 1.0
     assert r["bounced"] is False
+    # the nose wheel steers the roll-out (measured 1.7 m: the main wheels sit 1.28 m either
+    # side of the aircraft, held within 0.5 m of the centreline); steered by the rudder
+    # alone, with JSBSim's autopilot writing the wheel's command, the farthest ended 8.8 m out
+    assert r["stopped_on_runway"] is True and r["max_wheel_offset"] <= 2.5
     assert r["true_gain"] is None  # no parameter file behind JSBSim's c172x: nan, printed null
     assert r["model_gain"] > 0
 

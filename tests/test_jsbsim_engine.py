@@ -11,6 +11,7 @@ aileron 0.5 (left − right); the rudder ±16° with no actuator; the nose gear 
 
 import math
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,7 +22,16 @@ from aimc.autoland import fly  # noqa: E402
 from aimc.autoland.landing import initial_state  # noqa: E402
 from aimc.autoland.track import StandardTrack  # noqa: E402
 from aimc.jsbsim import export_jsbsim, locate, open_model  # noqa: E402
-from aimc.jsbsim.model import FT, INCH, geometric_height, planet_radii, quiet  # noqa: E402
+from aimc.jsbsim.model import (  # noqa: E402
+    COMMANDS,
+    FT,
+    INCH,
+    _command_owner_copy,
+    geometric_height,
+    load_fdm,
+    planet_radii,
+    quiet,
+)
 from aimc.uav import Aircraft, load_params  # noqa: E402
 from aimc.uav.dynamics import (  # noqa: E402
     C_AILERON,
@@ -152,6 +162,45 @@ def test_surface_maps_have_the_xml_stops_bias_and_hysteresis(c172x):
     assert af.rudder_limit == pytest.approx(RUDDER, rel=1e-9)
     assert af.steer_limit == pytest.approx(math.radians(10.0), rel=1e-12)
     assert c172x.steer_limit == af.steer_limit
+
+
+@pytest.mark.parametrize("command", [1.0, -0.5])
+def test_the_nose_wheel_takes_the_fleet_s_steering_command(c172x, command):
+    """JSBSim's shared systems/Autopilot.xml writes fcs/steer-cmd-norm every frame (its
+    roll channel's last switch, 0 with that autopilot off); in the copy the model loads it
+    does not, so the wheel turns to the command times its 10° limit, on the ground at rest."""
+    for aircraft_path, expected in ((c172x.aircraft_path, 10.0 * command), (None, 0.0)):
+        fdm = load_fdm(c172x.root, c172x.model, aircraft_path=aircraft_path)
+        fdm["ic/h-agl-ft"] = 0.0
+        fdm["ic/vt-fps"] = 0.0
+        fdm.run_ic()
+        for _ in range(50):
+            fdm["fcs/steer-cmd-norm"] = command
+            fdm.run()
+        assert fdm["fcs/steer-cmd-norm"] == (command if aircraft_path else 0.0)
+        assert fdm["fcs/steer-pos-deg"] == pytest.approx(expected, abs=1e-9)
+
+
+def test_the_command_owner_copy_removes_only_the_writing_outputs(c172x, tmp_path):
+    shipped = Path(jsbsim.get_default_root_dir())
+    copy = c172x.aircraft_path / "c172x"
+    # the aircraft's own files come over unchanged
+    for f in (shipped / "aircraft" / "c172x").iterdir():
+        assert (copy / f.name).read_bytes() == f.read_bytes(), f.name
+    # the shared Autopilot.xml lands in the copy's Systems/, one line shorter: that output
+    original = (shipped / "systems" / "Autopilot.xml").read_text().splitlines()
+    patched = (copy / "Systems" / "Autopilot.xml").read_text().splitlines()
+    removed = [i for i, line in enumerate(original) if "<output>fcs/steer-cmd-norm" in line]
+    assert len(removed) == 1
+    assert patched == original[:removed[0]] + original[removed[0] + 1:]
+    outputs = {(o.text or "").strip()
+               for o in ET.parse(copy / "Systems" / "Autopilot.xml").getroot().iter("output")}
+    assert not outputs & set(COMMANDS)
+    # an aircraft none of whose systems writes a command is read where it is
+    root = tmp_path / "export"
+    export_jsbsim(load_params(), root)
+    assert _command_owner_copy(root, "uav200", tmp_path / "copy") is None
+    assert not (tmp_path / "copy").exists()
 
 
 def test_elevator_slopes_are_the_xml_gains(c172x):

@@ -47,6 +47,8 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import re
+import shutil
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
@@ -88,6 +90,11 @@ SURFACES = {
                                          "fcs/left-aileron-pos-rad")),
     "rudder": ("fcs/rudder-cmd-norm", ("fcs/rudder-pos-rad",)),
 }
+#: The normalised commands the fleet writes each frame (:class:`~aimc.jsbsim.fleet.JSBSimFleet`):
+#: aimc's autopilot owns them, so a system of the aircraft that writes one of them too is
+#: taken out of that output (:func:`_command_owner_copy`).
+COMMANDS = (*(cmd for cmd, _ in SURFACES.values()), "fcs/throttle-cmd-norm",
+            "fcs/left-brake-cmd-norm", "fcs/right-brake-cmd-norm", "fcs/steer-cmd-norm")
 #: Our linearisation variables z in JSBSim's FGLinearization names, and their unit to SI.
 _Z_JSBSIM = (("Vt", FT), ("Alpha", 1.0), ("Beta", 1.0), ("P", 1.0), ("Q", 1.0), ("R", 1.0),
              ("Phi", 1.0), ("Theta", 1.0), ("Psi", 1.0), ("Alt", FT))
@@ -110,16 +117,20 @@ def geometric_height(h: float) -> float:
     return R_EARTH * h / (R_EARTH - h)
 
 
-def load_fdm(root, model: str, dt: float = PROBE_DT, output_path=None):
+def load_fdm(root, model: str, dt: float = PROBE_DT, output_path=None, aircraft_path=None):
     """A new ``jsbsim.FGFDMExec`` at ``root`` with ``model`` loaded, quiet, stepping ``dt`` (s)
     with the integrators of :data:`INTEGRATORS`. The step is set before the model loads: JSBSim
-    computes its actuators' lag coefficients from it then."""
+    computes its actuators' lag coefficients from it then. ``aircraft_path``: the folder the
+    model is read from instead of ``root/aircraft`` (the engines and shared systems still come
+    from ``root``)."""
     jsbsim = _jsbsim()
     with quiet():
         fdm = jsbsim.FGFDMExec(str(root))
         fdm.set_debug_level(0)
         if output_path is not None:
             fdm.set_output_path(str(output_path))  # aircraft that log to a file log there
+        if aircraft_path is not None:
+            fdm.set_aircraft_path(str(aircraft_path))
         fdm.set_dt(dt)
         loaded = fdm.load_model(model)
         fdm.disable_output()
@@ -128,6 +139,74 @@ def load_fdm(root, model: str, dt: float = PROBE_DT, output_path=None):
     for prop, value in INTEGRATORS.items():
         fdm[prop] = value
     return fdm
+
+
+def _system_file(root: Path, model: str, name: str) -> Path | None:
+    """The file JSBSim reads for ``<system file="name">`` of ``model``: the aircraft's folder,
+    then its ``Systems/``, then ``root/systems`` (JSBSim's ``FGFCS::FindFullPathName``), with
+    ``.xml`` added to a name without it; None where none exists."""
+    name = name if name.endswith(".xml") else f"{name}.xml"
+    folder = root / "aircraft" / model
+    for path in (folder / name, folder / "Systems" / name, root / "systems" / name):
+        if path.is_file():
+            return path
+    return None
+
+
+def _command_writers(root: Path, model: str, commands=COMMANDS) -> dict[Path, set[str]]:
+    """The files of ``model`` (its XML and the system, autopilot and flight-control files it
+    names, recursively) with an ``<output>`` that writes one of ``commands``, and those
+    commands. Comments are not read (ElementTree drops them)."""
+    writers: dict[Path, set[str]] = {}
+    seen: set[Path] = set()
+    todo = [root / "aircraft" / model / f"{model}.xml"]
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen.add(path)
+        tree = ET.parse(path).getroot()
+        written = {(o.text or "").strip() for o in tree.iter("output")} & set(commands)
+        if written:
+            writers[path] = written
+        for el in tree.iter():
+            if el.tag in ("system", "autopilot", "flight_control") and el.get("file"):
+                found = _system_file(root, model, el.get("file"))
+                if found is not None:
+                    todo.append(found)
+    return writers
+
+
+def _command_owner_copy(root, model: str, into, commands=COMMANDS) -> Path | None:
+    """A copy of ``model``'s folder under ``into/aircraft`` in which no system writes one of
+    ``commands``, or None if none does (the aircraft is then read from ``root`` as it is).
+
+    JSBSim's shared ``systems/Autopilot.xml``, which the c172x loads, ends its roll channel
+    with a switch (``ap/roll-command-selector-steering``) whose output is
+    ``fcs/steer-cmd-norm``: it writes the nose wheel's command every frame, over the one the
+    fleet sets, so the wheel never steers. The copy has that ``<output>`` element removed (the
+    switch still computes its value) in a copy of the file where JSBSim looks first: a system
+    file of the aircraft's own folder is rewritten there, a shared one is written to the
+    copy's ``Systems/``. The rest is the aircraft's files unchanged. Returns the copy's
+    ``aircraft`` folder (for ``FGFDMExec.set_aircraft_path``)."""
+    root = Path(root)
+    writers = _command_writers(root, model, commands)
+    if not writers:
+        return None
+    source = root / "aircraft" / model
+    target = Path(into) / "aircraft" / model
+    shutil.copytree(source, target, dirs_exist_ok=True)
+    for path, written in writers.items():
+        text = path.read_text()
+        for prop in written:
+            text = re.sub(rf"[ \t]*<output>\s*{re.escape(prop)}\s*</output>[ \t]*\n?", "", text)
+        if path.is_relative_to(source):
+            out = target / path.relative_to(source)
+        else:
+            out = target / "Systems" / path.name
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(text)
+    return target.parent
 
 
 def do_trim(fdm, failure: str) -> None:
@@ -264,6 +343,7 @@ class JSBSimModel:
             from ..autoland.loop_design import NOMINAL
             self.nominal = dict(NOMINAL)
         self._outdir = tempfile.TemporaryDirectory(prefix="aimc-jsbsim-")
+        self.aircraft_path = _command_owner_copy(self.root, self.model, self._outdir.name)
         self._fdm = self.new_fdm(PROBE_DT)
         self.xml_path = self.root / "aircraft" / self.model / f"{self.model}.xml"
         self.radii = planet_radii(self.xml_path)
@@ -287,7 +367,7 @@ class JSBSimModel:
     # -- JSBSim instances -------------------------------------------------------------------
     def new_fdm(self, dt: float = PROBE_DT):
         """A fresh ``jsbsim.FGFDMExec`` with the aircraft loaded, quiet, stepping ``dt`` (s)."""
-        return load_fdm(self.root, self.model, dt, self._outdir.name)
+        return load_fdm(self.root, self.model, dt, self._outdir.name, self.aircraft_path)
 
     def set_condition(self, fdm, airspeed: float, gamma: float, altitude: float,
                       heading: float = 0.0, north: float = 0.0, east: float = 0.0) -> None:
