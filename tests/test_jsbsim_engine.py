@@ -203,6 +203,40 @@ def test_the_command_owner_copy_removes_only_the_writing_outputs(c172x, tmp_path
     assert not (tmp_path / "copy").exists()
 
 
+def test_the_command_owner_copy_by_hand(tmp_path):
+    """A toy aircraft folder: its own Systems/steer.xml writes the wheel's command and the
+    brake's (rewritten in the copy), a commented-out output and a non-command output stay, a
+    shared system that writes a command lands in the copy's Systems/, a file that is not XML
+    is left for JSBSim to refuse."""
+    root = tmp_path / "root"
+    own = root / "aircraft" / "toy"
+    (own / "Systems").mkdir(parents=True)
+    (root / "systems").mkdir()
+    (own / "toy.xml").write_text(
+        '<fdm_config name="toy">\n  <system file="steer"/>\n  <system file="shared"/>\n'
+        '  <system file="broken"/>\n  <system file="missing"/>\n</fdm_config>\n')
+    steer = ('<system name="steer">\n  <channel name="c">\n    <pure_gain name="g">\n'
+             '      <output>fcs/steer-cmd-norm</output>\n'
+             '      <output> fcs/left-brake-cmd-norm </output>\n'
+             '      <!-- <output>fcs/rudder-cmd-norm</output> -->\n'
+             '      <output>fcs/mine</output>\n    </pure_gain>\n  </channel>\n</system>\n')
+    (own / "Systems" / "steer.xml").write_text(steer)
+    (root / "systems" / "shared.xml").write_text(
+        '<system name="shared">\n  <output>fcs/throttle-cmd-norm</output>\n</system>\n')
+    (root / "systems" / "broken.xml").write_text("<system><output>fcs/steer-cmd-norm</output>")
+    copy = _command_owner_copy(root, "toy", tmp_path / "copy")
+    assert copy == tmp_path / "copy" / "aircraft"
+    lines = steer.splitlines()
+    assert (copy / "toy" / "Systems" / "steer.xml").read_text().splitlines() == (
+        lines[:3] + lines[5:])
+    assert (copy / "toy" / "Systems" / "shared.xml").read_text() == (
+        '<system name="shared">\n</system>\n')
+    assert (copy / "toy" / "toy.xml").read_bytes() == (own / "toy.xml").read_bytes()
+    assert not (copy / "toy" / "Systems" / "broken.xml").exists()
+    # JSBSim's own files are not touched
+    assert (own / "Systems" / "steer.xml").read_text() == steer
+
+
 def test_elevator_slopes_are_the_xml_gains(c172x):
     el = c172x.surfaces["elevator"]
     assert el.slope_hi == pytest.approx(ELEVATOR_HI, rel=1e-3)

@@ -156,7 +156,11 @@ def _system_file(root: Path, model: str, name: str) -> Path | None:
 def _command_writers(root: Path, model: str, commands=COMMANDS) -> dict[Path, set[str]]:
     """The files of ``model`` (its XML and the system, autopilot and flight-control files it
     names, recursively) with an ``<output>`` that writes one of ``commands``, and those
-    commands. Comments are not read (ElementTree drops them)."""
+    commands. Comments are not read (ElementTree drops them); a file that is not XML is left
+    for JSBSim to refuse. Of the models shipped with JSBSim 1.3, seven write
+    ``fcs/steer-cmd-norm``: the c172x and global5000 (the shared Autopilot), the c310 (its
+    autopilot), the F4N and f104 (a nose-wheel steering system) and the Concorde and fokker50
+    (a steering law from the rudder pedals in their own file)."""
     writers: dict[Path, set[str]] = {}
     seen: set[Path] = set()
     todo = [root / "aircraft" / model / f"{model}.xml"]
@@ -165,7 +169,10 @@ def _command_writers(root: Path, model: str, commands=COMMANDS) -> dict[Path, se
         if path in seen:
             continue
         seen.add(path)
-        tree = ET.parse(path).getroot()
+        try:
+            tree = ET.parse(path).getroot()
+        except ET.ParseError:  # JSBSim reports a file it cannot read when it loads the model
+            continue
         written = {(o.text or "").strip() for o in tree.iter("output")} & set(commands)
         if written:
             writers[path] = written
