@@ -376,6 +376,25 @@ def test_a_touchdown_beyond_the_runway_is_not_a_landing(design):
     assert m["touched_down"] and m["x"] > Runway().end and not m["on_runway"]
 
 
+def test_the_flare_starts_over_the_runway_only(design):
+    """Moderate turbulence, the paper's crosswind, seed 22: a downdraft on the shallow segment
+    takes the wheels below the flare height 814 m before the aim point, 514 m before the
+    threshold. The flare waits for the threshold and the height loop climbs back toward the
+    glide path, so that the aircraft lands on the runway; with the threshold moved 1 km back
+    the same landing flares there and touches down 124 m short of the runway's first metre."""
+    for runway, short in ((Runway(), False), (Runway(threshold=-1000.0), True)):
+        r = fly("aimc", (6.0, 10.0, 0.0), "moderate", seed=22, design=design, runway=runway)
+        m = r.metrics[0]
+        start = int(np.argmax(r.series["flaring"][:, 0]))
+        assert r.series["flaring"][start, 0]
+        assert r.series["north"][start, 0] >= runway.threshold
+        assert m["touched_down"] and m["on_runway"]  # on the runway it was given
+        assert (m["x"] < Runway().threshold) is short
+    assert r.series["north"][start, 0] < Runway().threshold - 500.0  # the ungated flare
+    with pytest.raises(TypeError, match="runway must be a Runway"):
+        Autopilot(design, runway=-300.0)
+
+
 def test_drift_and_crab_by_hand():
     """Flying north at 45 m/s with the nose 10° right of the runway: the main wheels move
     across the heading at −45 sin 10° (to the left), the crab is 10°."""

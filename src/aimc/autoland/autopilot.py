@@ -8,8 +8,9 @@ Longitudinal, in the air::
     track ground speed − ground speed ─PI→ δT = δT_ff + …
 
 With the flare (``flare=True``, :mod:`aimc.autoland.flare`) the glide path is moved back by the
-flare's distance and, on the shallow segment below the flare height, the height loop gives way
-to the sink-rate loop::
+flare's distance and, on the shallow segment below the flare height and over the runway (from
+its threshold on: a touchdown before it is not a landing, :mod:`aimc.autoland.runway`), the
+height loop gives way to the sink-rate loop::
 
     −s_cmd − ḣ ─PI × V_land/V→ (+ feed-forward, bounded to the pitch band) ─notch→ θ_cmd
     throttle: from its value at the flare's start to idle over ``throttle_time``
@@ -78,6 +79,7 @@ from ..uav.gear import pitch_limits
 from .flare import decayed_sink, flare_height, height_sink
 from .fusion import blend_height, blend_pitch
 from .loop_design import ROLL_WN, AutopilotDesign, landing_condition
+from .runway import Runway
 from .track import StandardTrack, track_height
 
 INNER = ("imc", "aimc", "pid")
@@ -166,7 +168,7 @@ _CROSS, _COURSE, _ROLL, _ROLL_GROUND = range(4)
  _L_FLARE, _L_WAKE, _L_SINK_A, _L_FL_MIN, _L_FL_MAX, _L_FL_TAU, _L_FL_TARGET, _L_SINK_FF,
  _L_PITCH_LO, _L_PITCH_HI, _L_THROTTLE_TIME, _L_V_MIN, _L_HEIGHT_LAW, _L_ALT_BLEND,
  _L_ATT_BLEND, _L_V_SCHEDULE, _L_RATE_A, _L_PF_ON, _L_PF_B0, _L_PF_B1, _L_PF_B2, _L_PF_A1,
- _L_PF_A2) = range(37)
+ _L_PF_A2, _L_THRESHOLD) = range(38)
 # Entries of the commands kernel's constants (Autopilot._cmd).
 (_C_DT, _C_U_LO, _C_U_HI, _C_ANTI_WINDUP, _C_K_PITCH_RATE, _C_K_SINK, _C_RELEASE,
  _C_ELEVATOR_FF, _C_V_LAND, _C_AILERON, _C_WASHOUT, _C_YAW_DAMPER, _C_RUDDER, _C_STEER) = range(14)
@@ -252,7 +254,10 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
             sink = st[_SINK_F, m]
             x = north[m] + c[_L_SHIFT]
             started = False
+            # armed over the runway only: before its threshold a wheel height below h_f is
+            # the aircraft below the glide path, which the height loop climbs back to
             if (not flaring[m] and air and x >= c[_L_SHALLOW_START]
+                    and north[m] >= c[_L_THRESHOLD]
                     and h <= flare_height(sink, c[_L_FL_MIN], c[_L_FL_MAX], c[_L_FL_TAU])):
                 flaring[m] = started = True
                 st[_SINK0, m] = sink
@@ -417,6 +422,8 @@ class Autopilot:
         that cannot move further (docs/faults.md measures it). False: the PIs as in the
         paper, which wind up while the elevator is on a stop (Table 3's still-air landings
         never put it there and are the same either way).
+    runway : Runway, optional
+        The runway (default ``Runway()``): the flare starts only from its threshold on.
 
     Attributes
     ----------
@@ -434,8 +441,12 @@ class Autopilot:
 
     def __init__(self, design: AutopilotDesign, inner: str = "aimc",
                  track: StandardTrack | None = None, aimc_options: dict | None = None, *,
-                 batch: int = 1, flare: bool = False, anti_windup: bool = True):
+                 batch: int = 1, flare: bool = False, anti_windup: bool = True,
+                 runway: Runway | None = None):
         self.design = design
+        if runway is not None and not isinstance(runway, Runway):
+            raise TypeError(f"runway must be a Runway; got {type(runway).__name__}")
+        self.runway = runway or Runway()
         self.inner_kind = _checks.choice("inner", inner, INNER)
         self.track = track or StandardTrack()
         self.batch = _checks.integer("batch", batch, minimum=1)
@@ -535,7 +546,7 @@ class Autopilot:
         if fl is not None:
             self._sink_a = self.dt / (fl.sink_filter + self.dt)
         track = self.track
-        lon = np.zeros(37)
+        lon = np.zeros(38)
         lon[[_L_DT, _L_SHIFT, _L_ARRIVAL, _L_SHALLOW_START, _L_FF_LEVEL, _L_FF_STEEP,
              _L_FF_SHALLOW, _L_MAIN_X, _L_MAIN_Z, _L_K_SINK, _L_THR_FF, _L_GROUND_SPEED,
              _L_DEROTATION, _L_K_PITCH_RATE]] = [
@@ -555,6 +566,7 @@ class Autopilot:
             # the height loop's rate term on the blended sink, through the design's derivative
             # filter (τf = td/10)
             lon[_L_RATE_A] = self.dt / (self.design.height.tau_f + self.dt)
+            lon[_L_THRESHOLD] = self.runway.threshold
             if self.design.flare_prefilter is not None:
                 lon[_L_PF_ON:_L_PF_A2 + 1] = [1.0, *_biquad(self.design.flare_prefilter,
                                                             self.dt)]

@@ -420,7 +420,8 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         Fly the flare of ``design.flare`` (:mod:`aimc.autoland.flare`); False flies Table 2's
         track exactly, as the paper does.
     runway : Runway, optional
-        Where a touchdown counts as a landing (default :class:`~aimc.autoland.runway.Runway`).
+        Where a touchdown counts as a landing (default :class:`~aimc.autoland.runway.Runway`);
+        the flare starts only from its threshold on.
     faults : list of Fault, optional
         In-flight faults (:mod:`aimc.uav.faults`), e.g.
         ``[ElevatorEffectiveness(0.5, at_height=30.0), GyroBias(0.01, at_time=40.0)]``, or
@@ -479,7 +480,7 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         ac = model.fleet(batch=N, dt=h, wind=air, seed=seed, sensors=sensor_noise,
                          faults=faults)
     ap = Autopilot(design, controller, track, aimc_options, batch=N, flare=flare,
-                   anti_windup=anti_windup)
+                   anti_windup=anti_windup, runway=runway)
     ac.reset(_initial_states(model, wind, track, ap.shift))
     watch = _Touchdowns(N, model.airframe, ap, w_loop=1.0 / design.lam_q, runway=runway)
     rec = _Recorder(1.0 / design.lam_q) if record else None
