@@ -332,6 +332,13 @@ class JSBSimModel:
         designed on our model of that file, and its sensors take that file's noise (default:
         the export's own ``aimc.toml`` where there is one, else none: the design is JSBSim's
         and the sensors the shipped UAV's).
+
+    Attributes
+    ----------
+    aircraft_path : Path or None
+        The ``aircraft`` folder of the copy the model is read from when one of its systems
+        writes a command the fleet owns (:data:`COMMANDS`; the c172x's shared autopilot writes
+        the nose wheel's), in the model's temporary folder; None: read from ``root`` as it is.
     """
 
     def __init__(self, aircraft="c172x", *, params=None):
