@@ -465,7 +465,8 @@ def test_a_downdraft_at_the_flares_start_does_not_lock_the_pitch_up(design):
     m = {k: np.zeros(1) for k in names}
     m["theta"][:] = design.landing.theta
     m["airspeed"][:] = m["ground_speed"][:] = m["vn"][:] = 45.0
-    north = ap.track.shallow_start - ap.shift + 50.0
+    north = Runway().threshold + 50.0  # over the runway, where the flare may start
+    assert north + ap.shift > ap.track.shallow_start  # and on the shallow segment
     h, dt = 5.0, design.dt
     wow = np.zeros(1, dtype=bool)
     for i in range(round(6.0 / dt)):
