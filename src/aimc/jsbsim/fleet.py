@@ -75,7 +75,7 @@ from ..uav.params import N_PARAMS
 from ..uav.pitch_gain import pitch_rate_gain
 from ..uav.sensors import N_SIGNALS, Sensors, true_signals
 from ..uav.wind import DT_RANGE, KT, Wind, member_seeds
-from .model import FT, do_trim, quiet
+from .model import COMMANDS, FT, do_trim, quiet
 
 #: JSBSim's MIL-F-8785C probability-of-exceedance curve of each turbulence level.
 SEVERITY = {"none": 0, "light": 3, "moderate": 4, "severe": 6}
@@ -132,8 +132,6 @@ class JSBSimFleet(Readings):
         self._maps = [model.surfaces[s] for s in ("elevator", "aileron", "rudder")]
         self._points = np.asarray(model.airframe.points)
         self._P_own = None if model.params is None else model.params.vector()
-        self._command_names = [m.command for m in self._maps] + [
-            "fcs/throttle-cmd-norm", "fcs/left-brake-cmd-norm", "fcs/steer-cmd-norm"]
         self._held = None  # the last commands and their JSBSim values
         self._direction = np.zeros((3, self.batch))  # last move of each surface command
         self._last = np.zeros((3, self.batch))
@@ -270,15 +268,14 @@ class JSBSimFleet(Readings):
             norms = [m.to_norm(self._backlash_inverse(i, m, np.clip(C[:, col], m.lo, m.hi)),
                                within_stops=False) for i, (m, col) in
                      enumerate(zip(self._maps, (C_ELEVATOR, C_AILERON, C_RUDDER), strict=True))]
+            brake = np.clip(C[:, C_BRAKE], 0.0, 1.0)
             values = np.column_stack(
-                [*norms, np.clip(C[:, C_THROTTLE], 0.0, 1.0), np.clip(C[:, C_BRAKE], 0.0, 1.0),
+                [*norms, np.clip(C[:, C_THROTTLE], 0.0, 1.0), brake, brake,
                  np.clip(C[:, C_NOSE_STEER] / self.model.steer_limit, -1.0, 1.0)]).tolist()
             self._held = (C.copy(), values)
-        names = self._command_names
         for fdm, row in zip(self._fdms, self._held[1], strict=True):
-            for name, value in zip(names, row, strict=True):
+            for name, value in zip(COMMANDS, row, strict=True):
                 fdm[name] = value
-            fdm["fcs/right-brake-cmd-norm"] = row[4]
             fdm.run()
         self.time += self.dt
         self._read()

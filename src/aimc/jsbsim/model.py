@@ -90,9 +90,10 @@ SURFACES = {
                                          "fcs/left-aileron-pos-rad")),
     "rudder": ("fcs/rudder-cmd-norm", ("fcs/rudder-pos-rad",)),
 }
-#: The normalised commands the fleet writes each frame (:class:`~aimc.jsbsim.fleet.JSBSimFleet`):
-#: aimc's autopilot owns them, so a system of the aircraft that writes one of them too is
-#: taken out of that output (:func:`_command_owner_copy`).
+#: The normalised commands the fleet writes each frame, in its order (the three surfaces of
+#: :data:`SURFACES`, throttle, left and right brake, steering;
+#: :class:`~aimc.jsbsim.fleet.JSBSimFleet`): aimc's autopilot owns them, so a system of the
+#: aircraft that writes one of them too is taken out of that output (:func:`_command_owner_copy`).
 COMMANDS = (*(cmd for cmd, _ in SURFACES.values()), "fcs/throttle-cmd-norm",
             "fcs/left-brake-cmd-norm", "fcs/right-brake-cmd-norm", "fcs/steer-cmd-norm")
 #: Our linearisation variables z in JSBSim's FGLinearization names, and their unit to SI.
@@ -153,9 +154,9 @@ def _system_file(root: Path, model: str, name: str) -> Path | None:
     return None
 
 
-def _command_writers(root: Path, model: str, commands=COMMANDS) -> dict[Path, set[str]]:
+def _command_writers(root: Path, model: str) -> dict[Path, set[str]]:
     """The files of ``model`` (its XML and the system, autopilot and flight-control files it
-    names, recursively) with an ``<output>`` that writes one of ``commands``, and those
+    names, recursively) with an ``<output>`` that writes one of :data:`COMMANDS`, and those
     commands. Comments are not read (ElementTree drops them); a file that is not XML is left
     for JSBSim to refuse. Of the models shipped with JSBSim 1.3, seven write
     ``fcs/steer-cmd-norm``: the c172x and global5000 (the shared Autopilot), the c310 (its
@@ -173,7 +174,7 @@ def _command_writers(root: Path, model: str, commands=COMMANDS) -> dict[Path, se
             tree = ET.parse(path).getroot()
         except ET.ParseError:  # JSBSim reports a file it cannot read when it loads the model
             continue
-        written = {(o.text or "").strip() for o in tree.iter("output")} & set(commands)
+        written = {(o.text or "").strip() for o in tree.iter("output")} & set(COMMANDS)
         if written:
             writers[path] = written
         for el in tree.iter():
@@ -184,9 +185,9 @@ def _command_writers(root: Path, model: str, commands=COMMANDS) -> dict[Path, se
     return writers
 
 
-def _command_owner_copy(root, model: str, into, commands=COMMANDS) -> Path | None:
+def _command_owner_copy(root, model: str, into) -> Path | None:
     """A copy of ``model``'s folder under ``into/aircraft`` in which no system writes one of
-    ``commands``, or None if none does (the aircraft is then read from ``root`` as it is).
+    :data:`COMMANDS`, or None if none does (the aircraft is then read from ``root`` as it is).
 
     JSBSim's shared ``systems/Autopilot.xml``, which the c172x loads, ends its roll channel
     with a switch (``ap/roll-command-selector-steering``) whose output is
@@ -197,7 +198,7 @@ def _command_owner_copy(root, model: str, into, commands=COMMANDS) -> Path | Non
     copy's ``Systems/``. The rest is the aircraft's files unchanged. Returns the copy's
     ``aircraft`` folder (for ``FGFDMExec.set_aircraft_path``)."""
     root = Path(root)
-    writers = _command_writers(root, model, commands)
+    writers = _command_writers(root, model)
     if not writers:
         return None
     source = root / "aircraft" / model
