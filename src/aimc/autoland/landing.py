@@ -47,6 +47,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from .. import _checks
 from ..uav.aircraft import Aircraft
@@ -60,10 +61,13 @@ from ..uav.dynamics import (
     X_PN,
     X_Q,
     X_Q0,
+    X_Q1,
+    X_Q2,
     X_Q3,
     X_R,
     X_U,
     X_W,
+    dcm,
     quaternion_to_euler,
     rotation_matrices,
 )
@@ -217,6 +221,64 @@ def _points_ned(X: np.ndarray, points: np.ndarray) -> np.ndarray:
     return X[:, None, X_PN: X_PD + 1] + _rotate(R, points)
 
 
+@njit(cache=True)
+def _after_step(touched, wow, wheel_height, stopped_at, max_lift, new):
+    """One integration step's bookkeeping for every member (:meth:`_Touchdowns.step`): the
+    first contacts into ``new`` (returns how many), the weight on wheels into ``touched`` and,
+    for the members rolling since an earlier step, the highest wheel lift (a bounce)."""
+    n = 0
+    for i in range(touched.shape[0]):
+        first = wow[i] and not touched[i]
+        new[i] = first
+        n += first
+        touched[i] = touched[i] or wow[i]
+        if touched[i] and not first and math.isnan(stopped_at[i]):
+            h, top = wheel_height[i], max_lift[i]
+            max_lift[i] = h if (h > top or math.isnan(h)) else top  # np.maximum's NaN rule
+    return n
+
+
+@njit(cache=True)
+def _rollout(X, ground_speed, points, tips, tip_angle, touched, stopped_at, max_offset,
+             wing_strike, tipped, stop):
+    """One control period's roll-out watch for every member on the ground and not yet stopped
+    (:meth:`_Touchdowns.ground`): the wheels' largest offset from the centreline, a wing tip
+    at the runway, the bank past ``tip_angle``, and the stop (below :data:`STOP_SPEED`: its
+    north into ``stopped_at``, flagged in ``stop``; returns how many stopped). ``points``
+    (N, ≥3, 3) the nose and main wheels in body axes, ``tips`` (2, 3) the wing tips."""
+    n = 0
+    for i in range(X.shape[0]):
+        stop[i] = False
+        if not (touched[i] and math.isnan(stopped_at[i])):
+            continue
+        _, _, _, r10, r11, r12, r20, r21, r22 = dcm(X[i, X_Q0], X[i, X_Q1], X[i, X_Q2],
+                                                    X[i, X_Q3])
+        offset = 0.0
+        for j in range(3):
+            p0, p1, p2 = points[i, j, 0], points[i, j, 1], points[i, j, 2]
+            offset = max(offset, abs(X[i, X_PE] + (r10 * p0 + r11 * p1 + r12 * p2)))
+        max_offset[i] = max(max_offset[i], offset)
+        for j in range(2):
+            down = X[i, X_PD] + (r20 * tips[j, 0] + r21 * tips[j, 1] + r22 * tips[j, 2])
+            wing_strike[i] = wing_strike[i] or down >= 0.0
+        tipped[i] = tipped[i] or abs(math.atan2(r21, r22)) >= tip_angle
+        if ground_speed[i] < STOP_SPEED:
+            stopped_at[i] = X[i, X_PN]
+            stop[i] = True
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def _pitch_rate_error(touched, q, q_cmd, q_sq, n_air):
+    """Accumulate (q − q_cmd)² and the count of the members still in the air."""
+    for i in range(touched.shape[0]):
+        if not touched[i]:
+            e = q[i] - q_cmd[i]
+            q_sq[i] += e * e
+            n_air[i] += 1.0
+
+
 class _Touchdowns:
     """What :func:`fly` watches per aircraft: the touchdown metrics at the first contact of a
     wheel, the highest wheel lift after it (a bounce), where the roll-out stopped, the wheels'
@@ -240,27 +302,27 @@ class _Touchdowns:
         self.wing_strike = np.zeros(N, dtype=bool)
         self.tip_angle = tip_over_angle(airframe)
         self.tipped = np.zeros(N, dtype=bool)
+        self._new = np.zeros(N, dtype=bool)
+        self._stop = np.zeros(N, dtype=bool)
+        self._all_touched = self._any_touched = False
+        self._n_stopped = 0
 
     def pitch_rate_error(self, q: np.ndarray, q_cmd: np.ndarray) -> None:
         """Accumulate (q − q_cmd)² of the aircraft still in the air."""
-        airborne = ~self.touched
-        self.q_sq += np.where(airborne, (q - q_cmd) ** 2, 0.0)
-        self.n_air += airborne
+        if not self._all_touched:
+            _pitch_rate_error(self.touched, q, q_cmd, self.q_sq, self.n_air)
 
     def step(self, ac: Aircraft, cmd: np.ndarray) -> None:
         """One integration step of ``ac``, taking the metrics of the aircraft whose wheels
         reach the runway in it."""
-        if not self.touched.all():  # the state before the step, for the touchdown instant
+        if not self._all_touched:  # the state before the step, for the touchdown instant
             self._X_before, self._h_before = ac.X.copy(), ac.wheel_height
         ac.step(cmd)
-        wow = ac.weight_on_wheels
-        new = wow & ~self.touched
-        if new.any():
-            for i in np.flatnonzero(new):
+        if _after_step(self.touched, ac.weight_on_wheels, ac.wheel_height, self.stopped_at,
+                       self.max_lift, self._new):
+            for i in np.flatnonzero(self._new):
                 self.metrics[i] = self._contact(ac, i)
-        self.touched |= wow
-        self.max_lift = np.where(self.touched & ~new & np.isnan(self.stopped_at),
-                                 np.maximum(self.max_lift, ac.wheel_height), self.max_lift)
+            self._any_touched, self._all_touched = True, bool(self.touched.all())
 
     def _contact(self, ac: Aircraft, i: int) -> dict:
         """Aircraft i's touchdown metrics, interpolated to the instant of contact."""
@@ -284,33 +346,25 @@ class _Touchdowns:
     def ground(self, ac: Aircraft) -> None:
         """Once per control period: the wheels' offset from the centreline and the wing tips
         of the aircraft on the ground, and where they slowed below :data:`STOP_SPEED` (each
-        member's wheels from :attr:`aimc.uav.Aircraft.contact_points`)."""
-        if not self.touched.any():
+        member's wheels from :attr:`aimc.uav.Aircraft.contact_points`), watched until the stop,
+        so that a member's numbers do not depend on how long the rest of its batch keeps the
+        run going (:func:`_rollout`)."""
+        if not self._any_touched:
             return
-        X, ground_speed, points = ac.X, ac.signals[:, S_GROUND_SPEED], ac.contact_points
-        R = rotation_matrices(X[:, X_Q0: X_Q3 + 1])
-        wheels = points[:, :3]
-        east = X[:, None, X_PE] + _rotate(R, wheels)[..., 1]  # (N, 3)
-        offset = np.max(np.abs(east), axis=1)
-        # watched until the stop, so that a member's numbers do not depend on how long the
-        # rest of its batch keeps the run going
-        rolling = self.touched & np.isnan(self.stopped_at)
-        self.max_offset = np.where(rolling, np.maximum(self.max_offset, offset),
-                                   self.max_offset)
-        tip_down = X[:, None, X_PD] + _rotate(R, self.tips)[..., 2]  # NED z of the two tips
-        self.wing_strike |= rolling & (np.max(tip_down, axis=1) >= 0.0)
-        bank = np.arctan2(R[:, 2, 1], R[:, 2, 2])
-        self.tipped |= rolling & (np.abs(bank) >= self.tip_angle)
-        stop = rolling & (ground_speed < STOP_SPEED)
-        if stop.any():
-            self.stopped_at[stop] = X[stop, X_PN]
-            mains = _points_ned(X[stop], wheels[stop, 1:])
+        X, points = ac.X, ac.contact_points
+        n = _rollout(X, ac.signals[:, S_GROUND_SPEED], points, self.tips, self.tip_angle,
+                     self.touched, self.stopped_at, self.max_offset, self.wing_strike,
+                     self.tipped, self._stop)
+        if n:
+            stop = self._stop
+            mains = _points_ned(X[stop], points[stop, 1:3])
             self.stopped_on_runway[stop] = np.all(
                 self.runway.contains(mains[..., 0], mains[..., 1]), axis=1)
+            self._n_stopped += n
 
     @property
     def all_stopped(self) -> bool:
-        return bool(np.all(~np.isnan(self.stopped_at)))
+        return self._n_stopped == self.touched.size
 
     def result(self, i: int) -> dict:
         """Aircraft i's metrics (the module docstring's)."""
@@ -335,39 +389,48 @@ class _Touchdowns:
 
 
 class _Recorder:
-    """The time series of :data:`RECORDED`, one sample per control period."""
+    """The time series of :data:`RECORDED`, one sample per control period (the angles in
+    degrees)."""
+
+    # the series taken per period as one row of columns each, split by arrays()
+    _SIGNALS = (("ground_speed", S_GROUND_SPEED), ("sink_rate", S_VD), ("pitch", S_THETA),
+                ("bank", S_PHI), ("heading", S_PSI))
+    _DEGREES = ("pitch", "bank", "heading", "theta_cmd", "elevator")
 
     def __init__(self, w_loop: float):
-        self.series = {k: [] for k in RECORDED}
         self.w_loop = w_loop
+        self._rows = {k: [] for k in ("position", "signals", "commands", "height", "airspeed",
+                                      "q", "q_cmd", "theta_cmd", "wow", "sink_cmd", "flaring",
+                                      "model_gain", "true_gain")}
+        self._signal_columns = [c for _, c in self._SIGNALS]
 
     def sample(self, ac: Aircraft, ap: Autopilot, m: dict, cmd: np.ndarray) -> None:
-        sig = ac.signals
-        rec = self.series
-        rec["north"].append(ac.X[:, X_PN].copy())
-        rec["east"].append(ac.X[:, X_PE].copy())
-        rec["height"].append(ac.wheel_height)
-        rec["airspeed"].append(ac.airspeed)
-        rec["ground_speed"].append(sig[:, S_GROUND_SPEED].copy())
-        rec["sink_rate"].append(sig[:, S_VD].copy())
-        rec["pitch"].append(np.degrees(sig[:, S_THETA]))
-        rec["bank"].append(np.degrees(sig[:, S_PHI]))
-        rec["heading"].append(np.degrees(sig[:, S_PSI]))
-        rec["q"].append(m["q"].copy())
-        rec["q_cmd"].append(ap.q_cmd.copy())
-        rec["theta_cmd"].append(np.degrees(ap.theta_cmd))
-        rec["elevator"].append(np.degrees(cmd[:, C_ELEVATOR]))
-        rec["throttle"].append(cmd[:, C_THROTTLE].copy())
-        rec["wow"].append(ac.weight_on_wheels)
-        rec["sink_cmd"].append(ap.sink_cmd.copy())
-        rec["flaring"].append(ap.flaring.copy())
-        inner = ap.inner
-        rec["model_gain"].append(inner.model_gain(self.w_loop) if hasattr(inner, "model_gain")
-                                 else np.full(ap.batch, np.nan))
-        rec["true_gain"].append(ac.pitch_gain(self.w_loop))
+        rows, inner = self._rows, ap.inner
+        rows["position"].append(ac.X[:, [X_PN, X_PE]])
+        rows["signals"].append(ac.signals[:, self._signal_columns])
+        rows["commands"].append(cmd[:, [C_ELEVATOR, C_THROTTLE]])
+        rows["height"].append(ac.wheel_height)
+        rows["airspeed"].append(ac.airspeed)
+        rows["q"].append(m["q"].copy())
+        rows["q_cmd"].append(ap.q_cmd.copy())
+        rows["theta_cmd"].append(ap.theta_cmd.copy())
+        rows["wow"].append(ac.weight_on_wheels)
+        rows["sink_cmd"].append(ap.sink_cmd.copy())
+        rows["flaring"].append(ap.flaring.copy())
+        rows["model_gain"].append(inner.model_gain(self.w_loop) if hasattr(inner, "model_gain")
+                                  else np.full(ap.batch, np.nan))
+        rows["true_gain"].append(ac.pitch_gain(self.w_loop))
 
     def arrays(self) -> dict:
-        return {k: np.array(v) for k, v in self.series.items()}
+        rows = {k: np.array(v) for k, v in self._rows.items()}
+        out = {"north": rows["position"][..., 0], "east": rows["position"][..., 1]}
+        out.update({k: rows["signals"][..., j] for j, (k, _) in enumerate(self._SIGNALS)})
+        out["elevator"], out["throttle"] = rows["commands"][..., 0], rows["commands"][..., 1]
+        out.update({k: v for k, v in rows.items()
+                    if k not in ("position", "signals", "commands")})
+        for k in self._DEGREES:
+            out[k] = np.degrees(out[k])
+        return {k: np.ascontiguousarray(out[k]) for k in RECORDED}
 
 
 def default_design(model, track: StandardTrack) -> AutopilotDesign:

@@ -191,10 +191,8 @@ class IMC(BatchController):
         adopted estimate's for :class:`~aimc.AIMC`)."""
         w = _checks.positive("w", w)
         za, zb = self._powers(w)
-        a = 1.0 + self._a @ za
-        b = self._b @ zb
-        g = np.broadcast_to(np.abs(b) / np.abs(a), (self.size,))
-        return float(g[0]) if self.batch is None else g.copy()
+        g = np.abs(self._b @ zb) / np.abs(1.0 + self._a @ za)  # (N,), N = 1 unbatched
+        return float(g[0]) if self.batch is None else g
 
     def _powers(self, w: float) -> tuple[np.ndarray, np.ndarray]:
         """z⁻ⁱ at z = e^{jω dt} for the powers of A (1 … na) and of B (0 … nb − 1), kept for
