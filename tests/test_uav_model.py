@@ -612,3 +612,10 @@ def test_the_multi_threaded_builds_compile_and_agree_with_the_serial_ones():
     _gain_kernel.serial(P, V, alpha, h, 5.0, gains[0])
     _gain_kernel.parallel(P, V, alpha, h, 5.0, gains[1])
     assert np.array_equal(gains[0], gains[1])
+    from aimc.uav.sensors import N_SIGNALS, Sensors, _sample
+    sensors = Sensors(PARAMS, seed=5, batch=N)
+    true = rng.normal(0.0, 30.0, (N, N_SIGNALS))
+    rows = [np.zeros((N_SIGNALS, N)), np.zeros((N_SIGNALS, N))]
+    for build, out in zip((_sample.serial, _sample.parallel), rows, strict=True):
+        build(true, sensors._seeds, 3, True, sensors.noise, sensors.bias, 20.0, out)
+    assert np.array_equal(rows[0], rows[1], equal_nan=True) and np.isnan(rows[0]).any()

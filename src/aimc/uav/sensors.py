@@ -19,9 +19,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, uint64
+from numba import njit, prange, uint64
 
 from .. import _checks
+from .._jit import kernel
 from .dynamics import X_P, X_PD, X_PE, X_PN, X_Q, X_Q0, X_Q1, X_Q2, X_Q3, X_R, X_U, X_V, X_W, dcm
 from .params import AircraftParams
 from .wind import member_seeds, normal
@@ -85,15 +86,25 @@ def true_signals(X, airspeed, out):
         out[k, S_AGL] = -X[k, X_PD]
 
 
-@njit(cache=True)
-def _noise(seeds, step, n_signals, out):
-    """Standard normal deviates out (N, len(SIGNALS)) of sample ``step``: the first
-    ``n_signals`` columns deviate ``n_signals step + j`` of the first stream, the altimeter
-    deviate ``step`` of its own."""
-    for k in range(seeds.shape[0]):
-        for j in range(n_signals):
-            out[k, j] = normal(seeds[k] ^ _STREAM, n_signals * step + j)
-        out[k, S_AGL] = normal(seeds[k] ^ _ALTIMETER_STREAM, step)
+@kernel
+def _sample(true, seeds, step, noisy, noise, bias, altimeter_range, rows):
+    """One sample of every member into ``rows`` (len(SIGNALS), N): the true value (N,
+    len(SIGNALS)), plus the signal's noise level times its deviate when ``noisy`` (the first
+    :data:`_N_FIRST` signals deviate ``_N_FIRST step + j`` of the first stream, the altimeter
+    deviate ``step`` of its own), plus its bias; the altimeter nan above its range."""
+    for k in prange(true.shape[0]):
+        for j in range(N_SIGNALS):
+            v = true[k, j]
+            if noisy:
+                if j == S_AGL:
+                    d = normal(seeds[k] ^ _ALTIMETER_STREAM, step)
+                else:
+                    d = normal(seeds[k] ^ _STREAM, _N_FIRST * step + j)
+                v = v + d * noise[j]
+            v = v + bias[j]
+            if j == S_AGL and true[k, j] > altimeter_range:
+                v = np.nan
+            rows[j, k] = v
 
 
 class Sensors:
@@ -128,8 +139,8 @@ class Sensors:
         n = 1 if self.batch is None else self.batch
         self._seeds = member_seeds(seed, n)
         self.seed = seed if np.shape(seed) == () else self._seeds.copy()
-        self._buf = np.zeros((n, N_SIGNALS))
         self._noisy = bool(np.any(self.noise))
+        self._kernel = _sample.pick(n)
         self.reset()
 
     def reset(self) -> None:
@@ -143,6 +154,7 @@ class Sensors:
         shape = (N_SIGNALS,) if self.batch is None else (self.batch, N_SIGNALS)
         if np.shape(true) != shape:
             raise ValueError(f"true must have shape {shape}; got {np.shape(true)}")
+        true = np.asarray(true, dtype=float)
         if not np.all(np.isfinite(true)):
             raise ValueError("true must be finite")
         return self.sample(true)
@@ -150,14 +162,11 @@ class Sensors:
     def sample(self, true: np.ndarray) -> dict[str, np.ndarray]:
         """:meth:`measure` without its checks of ``true``, for the aircraft's own finite
         signals (each (N,) array of the dict is contiguous)."""
-        values = true
-        if self._noisy:
-            _noise(self._seeds, self._step, _N_FIRST, self._buf)
-            values = values + (self._buf[0] if self.batch is None else self._buf) * self.noise
+        n = 1 if self.batch is None else self.batch
+        rows = np.empty((N_SIGNALS, n))  # fresh each sample: callers may keep the arrays
+        self._kernel(np.reshape(true, (n, N_SIGNALS)), self._seeds, self._step, self._noisy,
+                     self.noise, self.bias, self.altimeter_range, rows)
         self._step += 1
-        values = values + self.bias
-        values[..., S_AGL][true[..., S_AGL] > self.altimeter_range] = np.nan
         if self.batch is None:
-            return {name: float(values[j]) for j, name in enumerate(SIGNALS)}
-        rows = np.ascontiguousarray(values.T)
+            return {name: float(rows[j, 0]) for j, name in enumerate(SIGNALS)}
         return {name: rows[j] for j, name in enumerate(SIGNALS)}
