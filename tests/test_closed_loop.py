@@ -150,12 +150,18 @@ def test_batch_of_runs_equals_single_runs(make):
         assert batch.metrics["iae"][i] == pytest.approx(single.metrics["iae"], rel=1e-12)
 
 
-def test_big_batch_threaded_kernels_equal_small_batch():
-    big = simulate(jump_plant(2.0), AIMC(NOMINAL, 2.0, DT, batch=2100), 100.0, DT,
-                   reference=square, noise=0.01, seed=0)
+def test_big_batch_threaded_kernels_equal_small_batch(monkeypatch):
+    """A batch at or above the threaded builds' threshold (lowered here from
+    PARALLEL_BATCH = 2048 to 8, so that a batch of 12 takes them) flies as a small serial one."""
+    import aimc._jit
+
+    monkeypatch.setattr(aimc._jit, "PARALLEL_BATCH", 8)
+    big_ctrl = AIMC(NOMINAL, 2.0, DT, batch=12)
+    assert big_ctrl._supervise is not aimc.controllers.aimc.supervise_kernel.serial
+    big = simulate(jump_plant(2.0), big_ctrl, 100.0, DT, reference=square, noise=0.01, seed=0)
     small = simulate(jump_plant(2.0), AIMC(NOMINAL, 2.0, DT, batch=3), 100.0, DT,
-                     reference=square, noise=0.01, seed=2000)
-    np.testing.assert_allclose(big.y[:, 2000:2003], small.y, rtol=1e-12, atol=1e-12)
+                     reference=square, noise=0.01, seed=9)
+    np.testing.assert_allclose(big.y[:, 9:12], small.y, rtol=1e-12, atol=1e-12)
 
 
 def test_nonfinite_measurement_is_reported_with_step_and_member():
