@@ -552,3 +552,32 @@ def test_pitch_rate_gain_is_finite_or_nan_or_refused(which, members, w):
     # inside the flight model's envelope (up to 340 m/s) a finite gain; beyond it, see
     # test_faults.py::test_pitch_rate_gain_beyond_the_envelope_is_not_inf
     assert np.isfinite(gain[(V >= 0.5) & (V <= 340.0)]).all(), gain
+
+
+_MEASURE_INPUTS = st.one_of(
+    st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64), min_size=0, max_size=20),
+    st.lists(st.lists(st.floats(-1e3, 1e3), min_size=15, max_size=15), min_size=1, max_size=3),
+    st.text(max_size=5), st.none(), st.integers(-5, 5),
+    st.lists(st.one_of(st.floats(-1e3, 1e3), st.text(max_size=2)), min_size=15, max_size=15),
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(value=_MEASURE_INPUTS)
+def test_sensors_measure_refuses_bad_input_naming_it_and_keeps_its_stream(value):
+    """A refused sample names ``true`` and leaves the noise stream where it was: the next good
+    sample is the one a sensor that never saw the bad input gives."""
+    from aimc.uav.sensors import N_SIGNALS, Sensors
+
+    fuzzed, clean = Sensors(PARAMS, seed=3, batch=2), Sensors(PARAMS, seed=3, batch=2)
+    good = np.full((2, N_SIGNALS), 10.0)
+    try:
+        fuzzed.measure(value)
+        refused = False
+    except (TypeError, ValueError) as exc:
+        assert "true" in str(exc)
+        refused = True
+    if not refused:
+        clean.measure(value)
+    a, b = fuzzed.measure(good), clean.measure(good)
+    assert all(np.array_equal(a[k], b[k]) for k in a)

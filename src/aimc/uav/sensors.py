@@ -152,9 +152,9 @@ class Sensors:
         the names of :data:`SIGNALS` to (N,) arrays (floats when ``batch`` is None); ``agl`` is
         nan where the true one exceeds the altimeter's range."""
         shape = (N_SIGNALS,) if self.batch is None else (self.batch, N_SIGNALS)
-        if np.shape(true) != shape:
-            raise ValueError(f"true must have shape {shape}; got {np.shape(true)}")
-        true = np.asarray(true, dtype=float)
+        true = _checks.float_array("true", true)
+        if true.shape != shape:
+            raise ValueError(f"true must have shape {shape}; got {true.shape}")
         if not np.all(np.isfinite(true)):
             raise ValueError("true must be finite")
         return self.sample(true)
