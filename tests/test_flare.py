@@ -484,7 +484,7 @@ def test_a_downdraft_at_the_flares_start_does_not_lock_the_pitch_up(design):
 @pytest.mark.parametrize("flare", [True, False])
 def test_derotation_brings_the_pitch_command_to_the_ground_attitude(design, flare):
     """From the first weight on wheels the pitch command goes linearly from the pitch at that
-    moment to the ground attitude (−1°) over the derotation time, by hand: 0.05 s with the
+    moment to the ground attitude (−3°) over the derotation time, by hand: 0.05 s with the
     flare (``Flare.derotation_time``), 0.5 s on Table 2's track (``GROUND_PITCH_RAMP``). The
     pitch is held steady in the air long enough for the flare's pitch filter to read it."""
     from aimc.autoland.autopilot import GROUND_PITCH_RAMP, THETA_GROUND

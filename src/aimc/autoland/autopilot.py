@@ -39,7 +39,7 @@ wing tip 1.2 m lower, at a few metres of height. The main wheels touch down in t
 ground the wheels' side friction and the rudder, now steering the heading onto the runway,
 straighten the aircraft.
 
-On the ground (from the first weight-on-wheels): throttle idle, the pitch command ramps to −1°
+On the ground (from the first weight-on-wheels): throttle idle, the pitch command ramps to −3°
 (nose wheel pressed down, lift off the wing) over 0.5 s (the flare's ``derotation_time``,
 0.05 s, with the flare), then the elevator goes neutral; brakes on after 1 s; the ailerons hold
 the wings level with the roll loop's gains scheduled on dynamic pressure and an integral
@@ -104,7 +104,10 @@ BANK_MAX = math.radians(20.0)
 COURSE_MAX = math.radians(30.0)
 WASHOUT = 1.0  # s, yaw-damper washout
 GROUND_PITCH_RAMP = 0.5  # s: the nose comes down quickly to take the lift off the wing
-THETA_GROUND = math.radians(-1.0)  # pitch command on the ground: nose wheel pressed down
+#: Pitch command on the ground (rad): 3° below the three-point attitude of the shipped gear,
+#: the nose wheel pressed down and the wing's angle of attack lowered against gusts that
+#: would lift the rolling aircraft again (docs/flare.md, "The ground attitude").
+THETA_GROUND = math.radians(-3.0)
 BRAKE_DELAY = 1.0  # s
 ELEVATOR_RELEASE = 0.5  # s after the derotation
 NOSE_STEER_GAIN = 1.0  # nose-wheel angle per heading error
