@@ -304,6 +304,8 @@ class _Touchdowns:
         self.tipped = np.zeros(N, dtype=bool)
         self._new = np.zeros(N, dtype=bool)
         self._stop = np.zeros(N, dtype=bool)
+        # touched.all(), touched.any() and the count of stops, kept as they change (at a first
+        # contact, at a stop) so that the per-step path makes no numpy call to learn them
         self._all_touched = self._any_touched = False
         self._n_stopped = 0
 
