@@ -329,18 +329,12 @@ def test_flare_lowers_the_still_air_touchdown_sink(design, still_air):
         assert all(math.isnan(m["flare_height"]) for m in paper)
 
 
-def test_no_flare_flies_the_paper_track_as_before(design):
-    """``flare=False`` at seed 0: the touchdown numbers of Table 2's track (x, sink to 1e-6),
-    pinned so that a change of the flare cannot move the paper's track. They moved once, when
-    the autopilot's main-wheel height took the gear's x term with its right sign (nose up
-    lowers the wheels behind the c.g.): from (−1.590140, 0.462954), (−3.346932, 0.451778) and
-    (−0.039806, 0.504949), the wheels having been flown 1–3 cm low."""
-    before = {"calm": (0.383933, 0.474956), "windward": (-0.089377, 0.460106),
-              "headwind": (0.820708, 0.503880)}
-    for wind, (x, sink) in before.items():
-        m = fly("aimc", WINDS[wind], design=design, seed=0, record=False,
-                flare=False).metrics[0]
-        assert (m["x"], m["sink_rate"]) == pytest.approx((x, sink), abs=1e-6), wind
+def test_no_flare_flies_the_paper_track_as_before(design, on_paper_track):
+    """``flare=False`` at seed 0: the touchdown numbers of Table 2's track, pinned
+    (``conftest.PAPER_TRACK``) so that a change of the flare cannot move the paper's track."""
+    for wind in ("calm", "windward", "headwind"):
+        on_paper_track(fly("aimc", WINDS[wind], design=design, seed=0, record=False,
+                           flare=False).metrics[0], wind)
 
 
 def test_short_monte_carlo_in_light_turbulence_meets_loosened_targets(design):
@@ -425,7 +419,7 @@ def test_wilson_interval_by_hand():
 # -- the command line -------------------------------------------------------------------------
 
 
-def test_landing_json_has_the_flare_fields(capsys):
+def test_landing_json_has_the_flare_fields(capsys, on_paper_track):
     assert main(["landing", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["flare"] is True and 0.5 <= out["flare_height"] <= 3.0
@@ -436,7 +430,7 @@ def test_landing_json_has_the_flare_fields(capsys):
     assert main(["landing", "--no-flare", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["flare"] is False and out["flare_height"] is None
-    assert out["x"] == pytest.approx(0.383933, abs=1e-6)  # as fly(..., flare=False), above
+    on_paper_track(out)  # as fly(..., flare=False), above
 
 
 def test_landing_crab_in_a_crosswind(capsys):

@@ -246,12 +246,11 @@ def test_a_nose_high_drop_lands_on_the_tail_skid_first():
 
 
 # -- a landing that never strikes its tail: the numbers from before the skid -----------------
-def test_a_landing_without_a_tail_strike_is_unchanged():
+def test_a_landing_without_a_tail_strike_is_unchanged(on_paper_track):
     from aimc.autoland import design_autopilot, fly
 
     m = fly("aimc", (0.0, 0.0, 0.0), design=design_autopilot(), seed=0, record=False,
             flare=False).metrics[0]
     # Table 3's AIMC landing in calm air: the tail and the altimeter do not move it (the
-    # numbers are test_flare.py's pin of the paper's track, with the wheel height's sign fixed)
-    assert m["x"] == pytest.approx(0.383933, abs=1e-6)
-    assert m["sink_rate"] == pytest.approx(0.474956, abs=1e-6)
+    # numbers are the pin of the paper's track, conftest.PAPER_TRACK)
+    on_paper_track(m)
