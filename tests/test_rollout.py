@@ -1,5 +1,6 @@
-"""The roll-out's steering: the nose-wheel law by hand, and a crabbed touchdown in gusts that
-ground-looped without the nose wheel's yaw-rate damping staying on the centreline."""
+"""The roll-out's steering and brakes: the nose-wheel law and the brakes' timing by hand, and a
+crabbed touchdown in gusts that ground-looped without the nose wheel's yaw-rate damping staying
+on the centreline."""
 
 import math
 
@@ -7,8 +8,13 @@ import numpy as np
 import pytest
 
 from aimc.autoland import Autopilot, design_autopilot, fly
-from aimc.autoland.autopilot import NOSE_STEER_DAMPING, NOSE_STEER_GAIN
-from aimc.uav.dynamics import C_NOSE_STEER
+from aimc.autoland.autopilot import (
+    BRAKE_DELAY,
+    BRAKE_STRAIGHT,
+    NOSE_STEER_DAMPING,
+    NOSE_STEER_GAIN,
+)
+from aimc.uav.dynamics import C_BRAKE, C_NOSE_STEER
 from aimc.uav.sensors import SIGNALS
 
 
@@ -68,3 +74,33 @@ def test_crabbed_touchdown_in_gusts_rolls_out_straight(design):
         assert after.any()
         assert np.max(np.abs(heading[after, i])) <= 10.0, (i, np.max(np.abs(heading[after, i])))
     assert abs(res.metrics[4]["crab_deg"]) > 10.0  # seed 300: the crabbed touchdown
+
+
+def test_brakes_at_once_only_for_a_straight_touchdown(design):
+    """The brakes are decided at the first contact: on at once for the members whose course
+    (arctan2 of the measured ground velocity) is within 6° of the heading, else from 1 s after
+    it; a crabbed member that straightens after the contact still waits, and nobody brakes in
+    the air."""
+    assert (BRAKE_DELAY, BRAKE_STRAIGHT) == (1.0, math.radians(6.0))
+    slip = np.radians([2.0, -5.0, 10.0, -14.0])  # course minus heading at the first contact
+    psi = np.radians([0.0, 3.0, -10.0, -14.0])
+    n = len(slip)
+    ap = Autopilot(design, "aimc", batch=n)
+    m = {k: np.zeros(n) for k in SIGNALS}
+    m["airspeed"][:] = 42.0
+    m["psi"][:] = psi
+    m["vn"][:], m["ve"][:] = 42.0 * np.cos(psi + slip), 42.0 * np.sin(psi + slip)
+    m["ground_speed"][:] = 42.0
+    m["height"][:] = m["agl"][:] = 0.3
+    assert np.all(ap.step(m, np.zeros(n, dtype=bool))[:, C_BRAKE] == 0.0)
+    m["height"][:] = m["agl"][:] = 0.0
+    steps = round(BRAKE_DELAY / ap.dt)
+    brakes = []
+    for k in range(steps + 3):
+        brakes.append(ap.step(m, np.ones(n, dtype=bool))[:, C_BRAKE].copy())
+        if k == 0:  # the crabbed members straighten: too late, the decision is taken
+            m["vn"][:], m["ve"][:] = 42.0 * np.cos(psi), 42.0 * np.sin(psi)
+    brakes = np.array(brakes)
+    np.testing.assert_array_equal(brakes[:, :2], 1.0)
+    np.testing.assert_array_equal(brakes[: steps - 1, 2:], 0.0)
+    np.testing.assert_array_equal(brakes[steps + 1:, 2:], 1.0)

@@ -41,10 +41,11 @@ straighten the aircraft.
 
 On the ground (from the first weight-on-wheels): throttle idle, the pitch command ramps to −3°
 (nose wheel pressed down, lift off the wing) over 0.5 s (the flare's ``derotation_time``,
-0.05 s, with the flare), then the elevator goes neutral; brakes on after 1 s; the ailerons hold
-the wings level with the roll loop's gains scheduled on dynamic pressure and an integral
-against the crosswind's rolling moment; the nose wheel and the rudder steer the heading toward
-the centreline, the nose wheel with yaw-rate damping (:data:`NOSE_STEER_DAMPING`).
+0.05 s, with the flare), then the elevator goes neutral; the brakes come on at once if the
+wheels touched down rolling straight (the course within 6° of the heading), else after 1 s;
+the ailerons hold the wings level with the roll loop's gains scheduled on dynamic pressure and
+an integral against the crosswind's rolling moment; the nose wheel and the rudder steer the
+heading toward the centreline, the nose wheel with yaw-rate damping (:data:`NOSE_STEER_DAMPING`).
 
 The feed-forward terms come from still-air trims at the track's ground speed (as airspeed):
 δe_ff, δT_ff and the steep segment's θ_ff from the design's landing condition (the track's steep
@@ -108,7 +109,17 @@ GROUND_PITCH_RAMP = 0.5  # s: the nose comes down quickly to take the lift off t
 #: the nose wheel pressed down and the wing's angle of attack lowered against gusts that
 #: would lift the rolling aircraft again (docs/flare.md, "The ground attitude").
 THETA_GROUND = math.radians(-3.0)
-BRAKE_DELAY = 1.0  # s
+#: The brakes come on this long (s) after the first contact, or at once if the wheels touched
+#: down rolling straight (:data:`BRAKE_STRAIGHT`).
+BRAKE_DELAY = 1.0
+#: The main wheels touch down rolling straight when the course is within this angle (rad) of
+#: the heading at the first contact; then the brakes come on at once. Braking a crabbed,
+#: sliding aircraft turns it and, with the crosswind's sideslip growing as it slows, drops a
+#: wing; braking a straight one at once pitches the nose down (the wheels' friction acts below
+#: the centre of gravity) and sheds speed while the wing still carries most of the weight,
+#: which halves the bounces in moderate turbulence without a crosswind (docs/flare.md,
+#: "The brakes").
+BRAKE_STRAIGHT = math.radians(6.0)
 ELEVATOR_RELEASE = 0.5  # s after the derotation
 NOSE_STEER_GAIN = 1.0  # nose-wheel angle per heading error
 #: The rudder's steering on the ground: δr = −RUDDER_STEER_GAIN (ψ_cmd − ψ) + RUDDER_STEER_DAMPING r
@@ -160,8 +171,8 @@ def wheel_height(h, theta, phi, main_x, main_z):
 (_T_FLARE, _FLARE_HEIGHT, _SINK0, _THR0, _THR, _SINK_CMD, _SINK_F, _T_GROUND, _THETA_TOUCH,
  _R_LOW, _Q_CMD, _THETA_CMD, _STOP_TIME,
  _SEG_FF, _HEIGHT_OUT, _PITCH_OUT, _THETA_AIR, _THR_AIR, _H_MEAS, _H_NEXT, _AGL_LAST,
- _THETA_EST, _Q_LAST, _RATE_F, _PF1, _PF2) = range(26)
-_N_ROWS = 26
+ _THETA_EST, _Q_LAST, _RATE_F, _PF1, _PF2, _BRAKE_AT_ONCE) = range(27)
+_N_ROWS = 27
 # The PIDs in the tuples the kernels take.
 _HEIGHT, _PITCH, _SINK, _SPEED = range(4)
 _CROSS, _COURSE, _ROLL, _ROLL_GROUND = range(4)
@@ -351,7 +362,13 @@ def _commands(c, st, on_ground, u, theta, vd, q, chi, east, phi, psi, r, height,
         out[m, C_ELEVATOR] = (0.0 if st[_T_GROUND, m] > c[_C_RELEASE]
                               else c[_C_ELEVATOR_FF] - u[m])
         out[m, C_THROTTLE] = st[_THR_AIR, m] if air else 0.0
-        out[m, C_BRAKE] = 1.0 if st[_T_GROUND, m] > BRAKE_DELAY else 0.0
+        # the brakes: decided at the first contact (the ground time one period), on at once if
+        # the wheels touched down rolling straight, else after BRAKE_DELAY
+        if 0.0 < st[_T_GROUND, m] <= 1.5 * dt:
+            straight = abs(_wrap(chi[m] - psi[m])) < BRAKE_STRAIGHT
+            st[_BRAKE_AT_ONCE, m] = 1.0 if straight else 0.0
+        braking = st[_T_GROUND, m] > BRAKE_DELAY or st[_BRAKE_AT_ONCE, m] > 0.0
+        out[m, C_BRAKE] = 1.0 if (braking and not air) else 0.0
         # ---- lateral ---------------------------------------------------------------------
         S, prm = lateral[_CROSS]
         chi_cmd = pid_sample(S, prm, m, 0.0, east[m])
