@@ -367,8 +367,9 @@ def _commands(c, st, on_ground, u, theta, vd, q, chi, east, phi, psi, r, height,
         if 0.0 < st[_T_GROUND, m] <= 1.5 * dt:
             straight = abs(_wrap(chi[m] - psi[m])) < BRAKE_STRAIGHT
             st[_BRAKE_AT_ONCE, m] = 1.0 if straight else 0.0
+        # (both set on the ground only: the ground time and the decision stay 0 in the air)
         braking = st[_T_GROUND, m] > BRAKE_DELAY or st[_BRAKE_AT_ONCE, m] > 0.0
-        out[m, C_BRAKE] = 1.0 if (braking and not air) else 0.0
+        out[m, C_BRAKE] = 1.0 if braking else 0.0
         # ---- lateral ---------------------------------------------------------------------
         S, prm = lateral[_CROSS]
         chi_cmd = pid_sample(S, prm, m, 0.0, east[m])
