@@ -27,6 +27,8 @@ class SimulationError(ValueError):
 
 def real(name: str, value: object) -> float:
     """Return ``value`` as a finite float, or raise naming ``name``."""
+    if type(value) is float and math.isfinite(value):  # the common case, without the ABC checks
+        return value
     if isinstance(value, bool) or not isinstance(value, numbers.Real | np.floating | np.integer):
         raise TypeError(f"{name} must be a real number; got {value!r} ({type(value).__name__})")
     x = float(value)

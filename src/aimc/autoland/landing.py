@@ -390,48 +390,75 @@ class _Touchdowns:
         return d
 
 
+@njit(cache=True)
+def _record_row(X, signals, cmd, wheel_height, airspeed, wow, q, q_cmd, theta_cmd, sink_cmd,
+                flaring, row):
+    """One control period of :data:`_Recorder.COLUMNS` for every member into ``row`` (K, N)
+    (the angles in radians; the booleans as 0 and 1)."""
+    for i in range(X.shape[0]):
+        row[0, i] = X[i, X_PN]
+        row[1, i] = X[i, X_PE]
+        row[2, i] = wheel_height[i]
+        row[3, i] = airspeed[i]
+        row[4, i] = signals[i, S_GROUND_SPEED]
+        row[5, i] = signals[i, S_VD]
+        row[6, i] = signals[i, S_THETA]
+        row[7, i] = signals[i, S_PHI]
+        row[8, i] = signals[i, S_PSI]
+        row[9, i] = q[i]
+        row[10, i] = q_cmd[i]
+        row[11, i] = theta_cmd[i]
+        row[12, i] = cmd[i, C_ELEVATOR]
+        row[13, i] = cmd[i, C_THROTTLE]
+        row[14, i] = wow[i]
+        row[15, i] = sink_cmd[i]
+        row[16, i] = flaring[i]
+
+
 class _Recorder:
     """The time series of :data:`RECORDED`, one sample per control period (the angles in
-    degrees)."""
+    degrees): each period one compiled pass copies the signals into a row, the true gain is
+    evaluated then (it needs the aircraft's parameters and faults of the moment), and the
+    internal model's coefficients are kept so that its gain is evaluated once, over the whole
+    run, at the end (:meth:`~aimc.controllers.IMC.model_gain_of`)."""
 
-    # the series taken per period as one row of columns each, split by arrays()
-    _SIGNALS = (("ground_speed", S_GROUND_SPEED), ("sink_rate", S_VD), ("pitch", S_THETA),
-                ("bank", S_PHI), ("heading", S_PSI))
+    #: The rows of :func:`_record_row`, then the true gain.
+    COLUMNS = ("north", "east", "height", "airspeed", "ground_speed", "sink_rate", "pitch",
+               "bank", "heading", "q", "q_cmd", "theta_cmd", "elevator", "throttle", "wow",
+               "sink_cmd", "flaring", "true_gain")
     _DEGREES = ("pitch", "bank", "heading", "theta_cmd", "elevator")
+    _BOOLEAN = ("wow", "flaring")
 
-    def __init__(self, w_loop: float):
-        self.w_loop = w_loop
-        self._rows = {k: [] for k in ("position", "signals", "commands", "height", "airspeed",
-                                      "q", "q_cmd", "theta_cmd", "wow", "sink_cmd", "flaring",
-                                      "model_gain", "true_gain")}
-        self._signal_columns = [c for _, c in self._SIGNALS]
+    def __init__(self, w_loop: float, inner, batch: int):
+        self.w_loop, self.inner, self.batch = w_loop, inner, batch
+        self._rows: list[np.ndarray] = []
+        self._model = hasattr(inner, "model_gain")  # IMC and AIMC; a PID has no model
+        self._a: list[np.ndarray] = []
+        self._b: list[np.ndarray] = []
 
     def sample(self, ac: Aircraft, ap: Autopilot, m: dict, cmd: np.ndarray) -> None:
-        rows, inner = self._rows, ap.inner
-        rows["position"].append(ac.X[:, [X_PN, X_PE]])
-        rows["signals"].append(ac.signals[:, self._signal_columns])
-        rows["commands"].append(cmd[:, [C_ELEVATOR, C_THROTTLE]])
-        rows["height"].append(ac.wheel_height)
-        rows["airspeed"].append(ac.airspeed)
-        rows["q"].append(m["q"].copy())
-        rows["q_cmd"].append(ap.q_cmd.copy())
-        rows["theta_cmd"].append(ap.theta_cmd.copy())
-        rows["wow"].append(ac.weight_on_wheels)
-        rows["sink_cmd"].append(ap.sink_cmd.copy())
-        rows["flaring"].append(ap.flaring.copy())
-        rows["model_gain"].append(inner.model_gain(self.w_loop) if hasattr(inner, "model_gain")
-                                  else np.full(ap.batch, np.nan))
-        rows["true_gain"].append(ac.pitch_gain(self.w_loop))
+        row = np.empty((len(self.COLUMNS), self.batch))
+        _record_row(ac.X, ac.signals, cmd, ac.wheel_height, ac.airspeed, ac.weight_on_wheels,
+                    m["q"], ap.q_cmd, ap.theta_cmd, ap.sink_cmd, ap.flaring, row)
+        row[-1] = ac.pitch_gain(self.w_loop)
+        self._rows.append(row)
+        if self._model:
+            a, b = self.inner.model_coefficients()
+            self._a.append(a)
+            self._b.append(b)
 
     def arrays(self) -> dict:
-        rows = {k: np.array(v) for k, v in self._rows.items()}
-        out = {"north": rows["position"][..., 0], "east": rows["position"][..., 1]}
-        out.update({k: rows["signals"][..., j] for j, (k, _) in enumerate(self._SIGNALS)})
-        out["elevator"], out["throttle"] = rows["commands"][..., 0], rows["commands"][..., 1]
-        out.update({k: v for k, v in rows.items()
-                    if k not in ("position", "signals", "commands")})
+        rows = np.array(self._rows).reshape(-1, len(self.COLUMNS), self.batch)
+        out = {k: rows[:, j] for j, k in enumerate(self.COLUMNS)}
+        for k in self._BOOLEAN:
+            out[k] = out[k] > 0.5
         for k in self._DEGREES:
             out[k] = np.degrees(out[k])
+        if self._model:
+            out["model_gain"] = self.inner.model_gain_of(np.array(self._a), np.array(self._b),
+                                                         self.w_loop)
+        else:
+            out["model_gain"] = np.full(rows.shape[::2], np.nan)
         return {k: np.ascontiguousarray(out[k]) for k in RECORDED}
 
 
@@ -548,7 +575,7 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
                    anti_windup=anti_windup, runway=runway)
     ac.reset(_initial_states(model, wind, track, ap.shift))
     watch = _Touchdowns(N, model.airframe, ap, w_loop=1.0 / design.lam_q, runway=runway)
-    rec = _Recorder(1.0 / design.lam_q) if record else None
+    rec = _Recorder(1.0 / design.lam_q, ap.inner, N) if record else None
     for _ in range(round(t_max / design.dt)):
         m = ac.measure()
         cmd = ap.step(m, ac.weight_on_wheels | watch.touched)

@@ -55,7 +55,7 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from numba import prange
+from numba import njit, prange
 
 from .. import _checks
 from .._jit import kernel
@@ -516,9 +516,8 @@ class AIMC(IMC):
             np.exp(-self.dt / self._lam, out=self._alpha)
         # 6. MRAC compensation
         if self.mrac is not None:
-            np.add(self._u, self.mrac.advance(r, y), out=self._u)
-            np.clip(self._u, *self.limits, out=self._u)
-            self._u_hist[:, 0] = self._u
+            lo, hi = self.limits
+            _compensate(self._u, self.mrac.advance(r, y), lo, hi, self._u_hist)
         return self._u
 
     def summary(self) -> dict:
@@ -534,6 +533,20 @@ class AIMC(IMC):
         if member >= self.size:
             raise ValueError(f"member must be < {self.size} (the batch); got {member}")
         return ARX(self._a[member], self._b[member], self.model.nk, self.dt)
+
+
+@njit(cache=True)
+def _compensate(u, v, lo, hi, u_hist):
+    """Step 6 for every member: u ← u + v within [lo, hi] (NaN stays NaN, as np.clip leaves
+    it), and the internal model is driven with that total input (``u_hist[:, 0]``)."""
+    for m in range(u.shape[0]):
+        x = u[m] + v[m]
+        if x < lo:
+            x = lo
+        elif x > hi:
+            x = hi
+        u[m] = x
+        u_hist[m, 0] = x
 
 
 #: Options a dict may pass to the filter law and to the MRAC compensation (the rest is set here).

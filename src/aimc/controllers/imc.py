@@ -189,14 +189,29 @@ class IMC(BatchController):
         """|Gm(e^{jω dt})|, the gain at ω (rad/s, > 0) of the internal model each member uses
         now: an (N,) array, a float for an unbatched controller (the fixed model's for IMC, the
         adopted estimate's for :class:`~aimc.AIMC`)."""
+        a, b = self.model_coefficients()
+        g = self.model_gain_of(a, b, w)
+        return float(g[0]) if self.batch is None else g
+
+    def model_coefficients(self) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of the internal model's A (a1 … a_na) and B (b0 … b_{nb−1}) coefficients in
+        use now, (N, na) and (N, nb) (one row for an unbatched controller)."""
+        a, b = self._a, self._b  # a fixed model has one row for the batch
+        if a.shape[0] == self.size:
+            return a.copy(), b.copy()
+        return np.repeat(a, self.size, axis=0), np.repeat(b, self.size, axis=0)
+
+    def model_gain_of(self, a: np.ndarray, b: np.ndarray, w: float) -> np.ndarray:
+        """|B(z⁻¹)| / |A(z⁻¹)| at z = e^{jω dt} (ω = ``w`` rad/s, > 0) of ARX coefficients of
+        this controller's structure, (..., na) and (..., nb) as :meth:`model_coefficients`
+        gives them (stacked over samples, say): the gain of :meth:`model_gain`, shape (...)."""
         w = _checks.positive("w", w)
         za, zb = self._powers(w)
-        g = np.abs(self._b @ zb) / np.abs(1.0 + self._a @ za)  # (N,), N = 1 unbatched
-        return float(g[0]) if self.batch is None else g
+        return np.abs(b @ zb) / np.abs(1.0 + a @ za)
 
     def _powers(self, w: float) -> tuple[np.ndarray, np.ndarray]:
         """z⁻ⁱ at z = e^{jω dt} for the powers of A (1 … na) and of B (0 … nb − 1), kept for
-        the last ω asked (a recorder asks for the same one every sample)."""
+        the last ω asked."""
         if getattr(self, "_powers_w", None) != w:
             zinv = np.exp(-1j * w * self.dt)
             na, nb = self._a.shape[1], self._b.shape[1]

@@ -110,9 +110,9 @@ def _ready(P, airspeed, alpha, height):
     — C-contiguous float64 arrays (N, N_PARAMS) or (1, N_PARAMS) and (N,), all valid — else
     None (then :func:`_checked` converts and checks them)."""
     arrays = (P, airspeed, alpha, height)
-    if not all(type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous
-               for x in arrays):
-        return None
+    for x in arrays:  # a loop, not all() of a generator: this runs every control period
+        if not (type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous):
+            return None
     N = airspeed.shape
     if (P.ndim != 2 or P.shape[1] != N_PARAMS or len(N) != 1 or P.shape[0] not in (1, N[0])
             or alpha.shape != N or height.shape != N or not _in_range(*arrays)):
