@@ -206,10 +206,12 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
     ``decay`` = e^{−t/τ_f} of each member's flare time this period, computed by numpy), the
     ground's pitch ramp and the pitch loop. ``c`` the constants (``_L_*``), ``track`` the
     track's :attr:`~StandardTrack.height_numbers`, ``st`` the state rows (``_T_FLARE`` …),
-    ``pids`` the (state, coefficients) of the height, pitch, sink and speed PIDs."""
+    ``pids`` the (state, coefficients) of the height, pitch, sink and speed PIDs. Returns how
+    many members are flaring (or past the flare's start) after this period."""
     dt = c[_L_DT]
     N = north.shape[0]
     flare = c[_L_FLARE] > 0.0
+    n_flaring = 0
     for m in range(N):
         th, sink_m, h = theta[m], vd[m], height[m]
         if flare:
@@ -329,6 +331,8 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
         pitch_out = pid_sample(S, prm, m, theta_cmd, st[_THETA_EST, m])
         st[_PITCH_OUT, m] = pitch_out
         st[_Q_CMD, m] = _limit(pitch_out - c[_L_K_PITCH_RATE] * q[m], -Q_MAX, Q_MAX)
+        n_flaring += flaring[m]
+    return n_flaring
 
 
 @njit(cache=True)
@@ -545,6 +549,7 @@ class Autopilot:
                   self.roll_ground, self.course, self.cross):
             c.reset()
         self.flaring = np.zeros(N, dtype=bool)
+        self._n_flaring = 0  # how many flare (the last period's count: flaring.any() cheaply)
         self.on_ground = np.zeros(N, dtype=bool)
         # the per-member numbers, one row each (the public ones are views of their rows)
         st = self._state = np.zeros((_N_ROWS, N))
@@ -632,14 +637,14 @@ class Autopilot:
                         self.speed.arrays)
         # the time law's decay e^{−t/τ_f} at this period's flare time (numpy's exp, which the
         # kernel cannot reproduce to the last bit): 1 for a flare that starts now
-        if self.flare is not None and self.flare.law == "time" and self.flaring.any():
+        if self.flare is not None and self.flare.law == "time" and self._n_flaring:
             decay = self.flare.decay((self.t_flare + self.dt) - self.dt)
         else:
             decay = self._ones
-        _longitudinal(self._lon, self._track, self._state, self.flaring, self.on_ground,
-                      np.ascontiguousarray(wow), m["north"], m["height"], m["agl"], m["theta"],
-                      m["phi"], m["vd"], m["ground_speed"], m["airspeed"], m["q"], m["r"], decay,
-                      longitudinal)
+        self._n_flaring = _longitudinal(
+            self._lon, self._track, self._state, self.flaring, self.on_ground,
+            np.ascontiguousarray(wow), m["north"], m["height"], m["agl"], m["theta"], m["phi"],
+            m["vd"], m["ground_speed"], m["airspeed"], m["q"], m["r"], decay, longitudinal)
         u = self.inner.advance(self.q_cmd, m["q"])
         lateral = (self.cross.arrays, self.course.arrays, self.roll.arrays,
                    self.roll_ground.arrays)

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from .. import _checks
 from .atmosphere import H_TOP
@@ -161,9 +162,11 @@ class Aircraft(Readings):
         self._P0 = self.params.vector()
         self.P = np.tile(self._P0, (self.batch, 1))
         self._rk4 = RK4(self.batch)
+        self._cmd_shape = (self.batch, N_CMD)
         self._obs = np.zeros((self.batch, N_OBS))
         self._observe_kernel = observe_kernel.pick(self.batch)
         self._true = np.zeros((self.batch, N_SIGNALS))
+        self._wow = None  # weight on wheels of the current state, computed when first asked
         self.X = np.zeros((self.batch, N_STATE))
         self.time = 0.0
         self._observed = False
@@ -216,6 +219,7 @@ class Aircraft(Readings):
 
     def _observe(self) -> None:
         self._observed = False
+        self._wow = None
         self._observe_kernel(self.X, self.wind.ned, self.wind.gust, self.P, self._obs)
 
     def step(self, commands) -> None:
@@ -230,6 +234,26 @@ class Aircraft(Readings):
         FloatingPointError
             If a state turns non-finite all the same.
         """
+        C = commands
+        if not (type(C) is np.ndarray and C.dtype == np.float64 and C.shape == self._cmd_shape
+                and C.flags.c_contiguous and _finite(C)):  # else convert, check and say why
+            C = self._checked_commands(commands)
+        self.wind.advance(self.height, self._obs[:, O_AIRSPEED])
+        self._rk4.step(self.X, C, self.wind.ned, self.wind.gust, self.P, self.dt)
+        self.time += self.dt
+        if not _finite(self.X):
+            bad = np.argwhere(~np.isfinite(self.X))
+            member, col = int(bad[0, 0]), int(bad[0, 1])
+            raise FloatingPointError(
+                f"aircraft state became non-finite at t = {self.time:.3f} s: batch member "
+                f"{member}, state {STATE_NAMES[col]!r} (members affected: "
+                f"{sorted(set(bad[:, 0].tolist()))[:10]})")
+        self.faults.check(self.time, self.height, self.P)
+        self._observe()
+
+    def _checked_commands(self, commands) -> np.ndarray:
+        """``commands`` as the (N, 6) C-contiguous float array :meth:`step` integrates, or the
+        error that names what is wrong."""
         try:
             C = np.asarray(commands, dtype=float)
         except (TypeError, ValueError):
@@ -244,19 +268,7 @@ class Aircraft(Readings):
             k, j = (int(i) for i in np.argwhere(~np.isfinite(C))[0])
             raise ValueError(f"commands must be finite; batch member {k}, column "
                              f"{COMMAND_NAMES[j]!r} is {C[k, j]}")
-        C = np.ascontiguousarray(C)
-        self.wind.advance(self.height, self._obs[:, O_AIRSPEED])
-        self._rk4.step(self.X, C, self.wind.ned, self.wind.gust, self.P, self.dt)
-        self.time += self.dt
-        if not np.isfinite(self.X).all():
-            bad = np.argwhere(~np.isfinite(self.X))
-            member, col = int(bad[0, 0]), int(bad[0, 1])
-            raise FloatingPointError(
-                f"aircraft state became non-finite at t = {self.time:.3f} s: batch member "
-                f"{member}, state {STATE_NAMES[col]!r} (members affected: "
-                f"{sorted(set(bad[:, 0].tolist()))[:10]})")
-        self.faults.check(self.time, self.height, self.P)
-        self._observe()
+        return np.ascontiguousarray(C)
 
     # -- what guidance and tests read ----------------------------------------------------------
     @property
@@ -278,7 +290,9 @@ class Aircraft(Readings):
     @property
     def weight_on_wheels(self) -> np.ndarray:
         """True where a wheel touches the ground."""
-        return self._obs[:, O_WOW] > 0.0
+        if self._wow is None:  # asked several times a control period: computed once a step
+            self._wow = self._obs[:, O_WOW] > 0.0
+        return self._wow.copy()
 
     @property
     def wheel_height(self) -> np.ndarray:
@@ -317,6 +331,16 @@ class Aircraft(Readings):
         attack, height and faults (:func:`~aimc.uav.pitch_gain.pitch_rate_gain`; nan below
         0.5 m/s of airspeed)."""
         return pitch_rate_gain(self.P, self.airspeed, self.alpha, self.height, w)
+
+
+@njit(cache=True)
+def _finite(a) -> bool:
+    """Whether every entry of the 2-D array ``a`` is finite (one pass, no temporary)."""
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if not math.isfinite(a[i, j]):
+                return False
+    return True
 
 
 def _refuse(bad: np.ndarray, value: np.ndarray, what: str, allowed: str) -> None:
