@@ -268,6 +268,20 @@ def test_controller_steps(which, r, y, fuzz):
 
 
 @FUZZ
+@given(which=st.sampled_from(["IMC", "AIMC"]), data=st.data(),
+       fuzz=st.sampled_from(["a", "b", "w"]))
+def test_model_gain_of_fuzzed_coefficients_or_frequency(which, data, fuzz):
+    """The internal model's gain of given coefficients: finite, or an error naming the
+    argument fuzzed."""
+    ctrl = CONTROLLERS[which]()
+    a, b = ctrl.model_coefficients()
+    kwargs = {"a": a, "b": b, "w": 0.3}
+    kwargs[fuzz] = data.draw(VALUES, label=fuzz)
+    outcome(lambda: ctrl.model_gain_of(**kwargs), {fuzz})
+    outcome(lambda: ctrl.model_gain(kwargs["w"]), {"w"})
+
+
+@FUZZ
 @given(which=st.sampled_from(["rls", "rls-skip", "arx", "iv", "law"]), a=VALUES, b=VALUES,
        fuzz=st.sampled_from(["first", "second", "both"]))
 def test_estimator_updates(which, a, b, fuzz):

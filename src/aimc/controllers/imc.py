@@ -98,6 +98,12 @@ def nominal_arx(nominal, dt: float, delay: float = 0.0) -> ARX:
     )
 
 
+def _arx_gain(a: np.ndarray, b: np.ndarray, za: np.ndarray, zb: np.ndarray) -> np.ndarray:
+    """|B| / |A| of ARX coefficients a (..., na), b (..., nb) at the powers za = z⁻¹ … z⁻ⁿᵃ
+    and zb = 1 … z⁻⁽ⁿᵇ⁻¹⁾ of one z on the unit circle (the delay z⁻ⁿᵏ has gain 1)."""
+    return np.abs(b @ zb) / np.abs(1.0 + a @ za)
+
+
 class IMC(BatchController):
     """Discrete IMC with a fixed internal model.
 
@@ -189,8 +195,9 @@ class IMC(BatchController):
         """|Gm(e^{jω dt})|, the gain at ω (rad/s, > 0) of the internal model each member uses
         now: an (N,) array, a float for an unbatched controller (the fixed model's for IMC, the
         adopted estimate's for :class:`~aimc.AIMC`)."""
+        za, zb = self._powers(_checks.positive("w", w))
         a, b = self.model_coefficients()
-        g = self.model_gain_of(a, b, w)
+        g = _arx_gain(a, b, za, zb)
         return float(g[0]) if self.batch is None else g
 
     def model_coefficients(self) -> tuple[np.ndarray, np.ndarray]:
@@ -207,7 +214,15 @@ class IMC(BatchController):
         gives them (stacked over samples, say): the gain of :meth:`model_gain`, shape (...)."""
         w = _checks.positive("w", w)
         za, zb = self._powers(w)
-        return np.abs(b @ zb) / np.abs(1.0 + a @ za)
+        a = _checks.finite_array("a", a)
+        b = _checks.finite_array("b", b)
+        if a.ndim < 1 or a.shape[-1] != za.size or b.ndim < 1 or b.shape[-1] != zb.size:
+            raise ValueError(f"a and b must end in the model's na = {za.size} and nb = "
+                             f"{zb.size} coefficients; got shapes {a.shape} and {b.shape}")
+        if a.shape[:-1] != b.shape[:-1]:
+            raise ValueError(f"a and b must be stacked alike; got shapes {a.shape} and "
+                             f"{b.shape}")
+        return _arx_gain(a, b, za, zb)
 
     def _powers(self, w: float) -> tuple[np.ndarray, np.ndarray]:
         """z⁻ⁱ at z = e^{jω dt} for the powers of A (1 … na) and of B (0 … nb − 1), kept for
