@@ -1,5 +1,6 @@
 """The autoland: track, design, touchdown metrics and the landings of Table 3's three winds."""
 
+import dataclasses
 import math
 
 import control
@@ -8,9 +9,12 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from aimc.autoland import Autopilot, StandardTrack, design_autopilot, fly
+from aimc.autoland.autopilot import LOOSE_PRIOR
 from aimc.autoland.landing import START_BEFORE_ARRIVAL, touchdown_metrics
+from aimc.controllers import EstimatorOptions, SupervisorOptions
 from aimc.uav import linearize, load_params, trim
 from aimc.uav.dynamics import N_CMD, N_STATE, X_PD, X_PE, X_PN, X_U, X_V, X_W
+from aimc.uav.pitch_gain import pitch_rate_gain
 
 PARAMS = load_params()
 WINDS = {"calm": (0.0, 0.0, 0.0), "windward": (6.0, 10.0, 0.0), "headwind": (-6.0, -10.0, 0.0)}
@@ -352,3 +356,42 @@ def test_elevator_scaling_changes_only_the_surface_derivatives():
     for key, value in PARAMS["aero"].items():
         expected = 0.5 * value if key in SURFACE_KEYS else value
         assert weak["aero"][key] == pytest.approx(expected)
+
+
+# -- the internal model's mismatch on the approach, and AIMC's prior ----------------------------
+
+def test_model_mismatch_is_the_short_period_gain_ratio_of_the_two_conditions(design):
+    """The design's ratio of the approach's pitch-rate gain at 1/λ0 to the internal model's,
+    against the short-period gains of :func:`~aimc.uav.pitch_gain.pitch_rate_gain` (central
+    differences of the aerodynamics, not the linearisation) at the two trims."""
+    P = load_params().vector()
+    w = 1.0 / design.lam_q
+    gains = [pitch_rate_gain(P, [pt.airspeed], [pt.alpha], [pt.altitude], w)[0]
+             for pt in (design.nominal, design.landing)]
+    assert design.model_mismatch == pytest.approx(gains[1] / gains[0], rel=0.01)
+    assert 0.8 < design.model_mismatch < 0.9  # the UAV's internal model: 16 % too strong
+
+
+@pytest.mark.parametrize(("mismatch", "loose"), [(0.86, False), (1.0, False), (1.49, False),
+                                                 (0.48, True), (1.51, True), (2.0, True)])
+def test_aimc_starts_from_the_loose_prior_only_for_an_internal_model_far_off(design, mismatch,
+                                                                            loose):
+    d = dataclasses.replace(design, model_mismatch=mismatch)
+    inner = Autopilot(d, "aimc").inner
+    if loose:
+        assert inner.estimator == LOOSE_PRIOR["estimator"]
+        assert inner.supervisor == LOOSE_PRIOR["supervisor"]
+    else:
+        assert inner.estimator == EstimatorOptions()
+        assert inner.supervisor == SupervisorOptions()
+    # the caller's options win, key by key
+    mine = EstimatorOptions(f0=5.0)
+    inner = Autopilot(d, "aimc", aimc_options={"estimator": mine}).inner
+    assert inner.estimator == mine
+    assert inner.supervisor == (LOOSE_PRIOR["supervisor"] if loose else SupervisorOptions())
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.5, math.nan, math.inf, "1"])
+def test_autopilot_refuses_a_design_whose_mismatch_is_not_a_positive_number(design, bad):
+    with pytest.raises(ValueError, match=r"design\.model_mismatch must be a finite number > 0"):
+        Autopilot(dataclasses.replace(design, model_mismatch=bad), "aimc")

@@ -45,6 +45,17 @@ def test_fixed_model_gain_is_python_controls_for_every_member():
     np.testing.assert_allclose(ctrl.model_gain(W), truth, rtol=1e-12)
 
 
+@pytest.mark.parametrize("batch", [None, 1, 3])
+def test_an_adaptive_models_coefficients_are_copies(batch):
+    ctrl = AIMC(NOMINAL, lam=1.0, dt=DT, batch=batch)
+    before = ctrl.model_gain(W)
+    a, b = ctrl.model_coefficients()
+    assert a.shape == (1 if batch is None else batch, 2) and b.shape == a.shape
+    a[:] = 99.0
+    b[:] = -7.0
+    assert np.array_equal(ctrl.model_gain(W), before)
+
+
 def test_model_gain_of_stacked_coefficients_is_each_models_gain():
     ctrl = AIMC(NOMINAL, lam=1.0, dt=DT, batch=2)
     rng = np.random.default_rng(3)
@@ -81,6 +92,12 @@ def test_model_gain_of_refuses_a_frequency_not_positive():
 @pytest.fixture(scope="module")
 def design():
     return design_autopilot()
+
+
+def test_a_landing_shorter_than_a_control_period_records_empty_series(design):
+    for controller in ("imc", "aimc", "pid"):
+        res = fly(controller, (0.0, 0.0, 0.0), design=design, t_max=0.005)
+        assert res.t.size == 0 and res.series["model_gain"].shape == (0, 1)
 
 
 def test_a_batched_imc_landing_records_the_fixed_models_gain_for_every_member(design):

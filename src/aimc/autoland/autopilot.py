@@ -64,7 +64,7 @@ import numpy as np
 from numba import njit, vectorize
 
 from .. import _checks
-from ..controllers import AIMC, IMC, PID
+from ..controllers import AIMC, IMC, PID, EstimatorOptions, SupervisorOptions
 from ..controllers.pid import pid_applied, pid_sample
 from ..design.pid_rules import PIDGains
 from ..uav.dynamics import (
@@ -92,6 +92,19 @@ INNER = ("imc", "aimc", "pid")
 #: sample to the next, and unfiltered white noise on q in the regressor biased the least-squares
 #: estimate to a fifth of the true gain at the loop bandwidth (the supervisor's lower limit).
 PREFILTER = (1.0, 25.0)
+#: Where the design's own linear models put the approach's pitch-rate gain more than this
+#: factor from the internal model's (:attr:`~aimc.autoland.loop_design.AutopilotDesign.
+#: model_mismatch`, either way), AIMC starts from the loose prior :data:`LOOSE_PRIOR`: an
+#: internal model known to be that far off is not one to hold the estimate near.
+MISMATCH_LIMIT = 1.5
+#: AIMC's estimator and supervisor for an internal model known to be far off: the initial
+#: covariance F0 = 10³ I with trace F ≤ 10⁵ (the default F0 = 10 I bounds trace F at 40, which
+#: holds the estimate near the nominal, docs/faults.md), and an estimate adopted only when it
+#: simulates the data 10 % better than the model in use, a squared error above 16 times that
+#: model's recent level counted at that level (a burst of bad data does not buy its way in).
+LOOSE_PRIOR = {"estimator": EstimatorOptions(f0=1e3, trace_max=1e5),
+               "supervisor": SupervisorOptions(criterion="simulation", margin=0.1,
+                                               outlier_limit=4.0)}
 Q_MAX = math.radians(20.0)  # pitch-rate command limit (rad/s)
 THETA_LIMITS = (math.radians(-10.0), math.radians(12.0))
 #: In the flare the pitch command stays between the nose-wheel-first attitude and the
@@ -434,7 +447,9 @@ class Autopilot:
         (``design_autopilot(params, track=track)``), else ``ValueError``.
     aimc_options : dict, optional
         Extra options for :class:`~aimc.AIMC` (default: adaptive λ and MRAC compensation on,
-        as in the paper, forgetting 0.995, the estimator's data band-passed to 1–25 rad/s).
+        as in the paper, forgetting 0.995, the estimator's data band-passed to 1–25 rad/s, and
+        :data:`LOOSE_PRIOR` where the design's ``model_mismatch`` is beyond
+        :data:`MISMATCH_LIMIT`); they override the defaults key by key.
     batch : int, default 1
         Number of aircraft: measurements and commands have a leading axis of this length.
     flare : bool, default False
@@ -505,6 +520,13 @@ class Autopilot:
         elif self.inner_kind == "aimc":
             opts = {"adaptive_lambda": {"memory": "cumulative", "lam_max": 2.0 * design.lam_q},
                     "mrac": True, "forgetting": 0.995, "prefilter": PREFILTER}
+            mismatch = design.model_mismatch
+            if not (isinstance(mismatch, float | int) and 0.0 < mismatch < math.inf):
+                raise ValueError(f"design.model_mismatch must be a finite number > 0 (the "
+                                 f"approach's pitch-rate gain over the internal model's); got "
+                                 f"{mismatch!r}")
+            if max(mismatch, 1.0 / mismatch) > MISMATCH_LIMIT:
+                opts.update(LOOSE_PRIOR)
             opts.update(aimc_options or {})
             self.inner = AIMC(design.arx_nominal, design.lam_q, dt, batch=N, limits=u_limits,
                               **opts)

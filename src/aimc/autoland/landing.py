@@ -420,7 +420,7 @@ class _Recorder:
     degrees): each period one compiled pass copies the signals into a row, the true gain is
     evaluated then (it needs the aircraft's parameters and faults of the moment), and the
     internal model's coefficients are kept so that its gain is evaluated once, over the whole
-    run, at the end (:meth:`~aimc.controllers.IMC.model_gain_of`)."""
+    run, at the end (as :meth:`~aimc.controllers.IMC.model_gain_of` does, unchecked)."""
 
     #: The rows of :func:`_record_row`, then the true gain.
     COLUMNS = ("north", "east", "height", "airspeed", "ground_speed", "sink_rate", "pitch",
@@ -454,9 +454,9 @@ class _Recorder:
             out[k] = out[k] > 0.5
         for k in self._DEGREES:
             out[k] = np.degrees(out[k])
-        if self._model:
-            out["model_gain"] = self.inner.model_gain_of(np.array(self._a), np.array(self._b),
-                                                         self.w_loop)
+        if self._model and self._rows:
+            out["model_gain"] = self.inner._model_gain_of(np.array(self._a), np.array(self._b),
+                                                          self.w_loop)
         else:
             out["model_gain"] = np.full(rows.shape[::2], np.nan)
         return {k: np.ascontiguousarray(out[k]) for k in RECORDED}

@@ -197,6 +197,13 @@ class AutopilotDesign:
         (:attr:`~aimc.autoland.flare.Flare.pitch_prefilter` off).
     yaw_damper : float
         Rudder per (washed-out) yaw rate, δr = k_r r (rad per rad/s).
+    model_mismatch : float
+        The pitch-rate gain |q/δe(jω)| at the loop bandwidth ω = 1/λ0 of the landing
+        condition's linear model over the internal model's (both the short-period
+        approximation): how far off the internal model is on the approach, as the design's own
+        linear models see it (the UAV: 0.86; JSBSim's c172x, its internal model at 100 kt:
+        0.48). The autopilot's AIMC starts from a looser prior where it is far from 1
+        (:data:`~aimc.autoland.autopilot.MISMATCH_LIMIT`).
     loop_models : dict
         The rational plant models the Ziegler–Nichols rule was applied to (``"pitch"``: θ per
         θ-loop output with the pitch-rate loop closed; ``"height"``: h per height-loop output
@@ -229,11 +236,13 @@ class AutopilotDesign:
     theta_ff: dict
     source: str = ""
     flare_prefilter: control.TransferFunction | None = None
+    model_mismatch: float = 1.0
 
     def as_dict(self) -> dict:
         """Gains for the report."""
         out = {"source": self.source, "dt": self.dt, "lam_q": self.lam_q,
                "yaw_damper": self.yaw_damper, "theta_ff": dict(self.theta_ff),
+               "model_mismatch": self.model_mismatch,
                "sink_feed_forward": self.sink_feed_forward,
                "flare_touchdown": dict(vars(self.flare_touchdown)),
                "gm_nominal": {"num": self.gm_nominal.num.tolist(),
@@ -402,6 +411,7 @@ def design_autopilot(params=None, dt: float = 0.02,
     tau_e = model.elevator_tau
     # the internal model: Gm = −q/δe at the nominal condition (eq. 35), elevator lag as delay
     gm = DelayedTF(-lin_nom.q_over_de(), tau_e)
+    mismatch = float(abs(lin_land.q_over_de()(1j / lam_q)) / abs(lin_nom.q_over_de()(1j / lam_q)))
     arx = gm.discretize(dt, fractional="round")  # whole samples: a 4-parameter ARX(2, 2, nk)
     # inner loop as designed, closed on the landing model with the real elevator lag (the loop
     # the outer loops see)
@@ -457,5 +467,6 @@ def design_autopilot(params=None, dt: float = 0.02,
                                         "climb": P_climb},
                            flare=flare, sink=sink, sink_feed_forward=sink_ff,
                            flare_touchdown=touchdown, airframe=model.airframe,
-                           theta_ff=theta_ff, source=model.name, flare_prefilter=prefilter)
+                           theta_ff=theta_ff, source=model.name, flare_prefilter=prefilter,
+                           model_mismatch=mismatch)
 

@@ -224,6 +224,12 @@ class IMC(BatchController):
                              f"{b.shape}")
         return _arx_gain(a, b, za, zb)
 
+    def _model_gain_of(self, a: np.ndarray, b: np.ndarray, w: float) -> np.ndarray:
+        """:meth:`model_gain_of` unchecked, for coefficients :meth:`model_coefficients` gave
+        (a recorder's, stacked over the samples of a run)."""
+        za, zb = self._powers(w)
+        return _arx_gain(a, b, za, zb)
+
     def _powers(self, w: float) -> tuple[np.ndarray, np.ndarray]:
         """z⁻ⁱ at z = e^{jω dt} for the powers of A (1 … na) and of B (0 … nb − 1), kept for
         the last ω asked."""
