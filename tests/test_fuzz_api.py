@@ -50,6 +50,8 @@ from aimc.autoland.flare import Flare
 from aimc.autoland.runway import Runway
 from aimc.campaigns.statistics import wilson_interval
 from aimc.controllers import EstimatorOptions, ModelStructure, SupervisorOptions
+from aimc.controllers.aimc import data_filter
+from aimc.experiments.identifiability import least_squares_gain
 from aimc.experiments.flare_study import rice_touchdown_sink
 from aimc.jsbsim.model import SurfaceMap, geometric_height
 from aimc.uav.airframe import Airframe
@@ -280,6 +282,27 @@ def test_model_gain_of_fuzzed_coefficients_or_frequency(which, data, fuzz):
     outcome(lambda: ctrl.model_gain_of(**kwargs), {fuzz})
     outcome(lambda: ctrl.model_gain(kwargs["w"]), {"w"})
 
+
+_RECORD = np.random.default_rng(0).normal(size=(2, 60))
+
+
+@FUZZ
+@given(data=st.data())
+def test_least_squares_gain_fuzzed(data):
+    """The least-squares bound's fit: finite, or an error naming the argument fuzzed."""
+    valid = {"y": _RECORD[0], "u": _RECORD[1], "start": 4, "stop": 60, "na": 2, "nb": 2,
+             "nk": 3, "omega": 5.0, "dt": 0.02, "offset": False}
+    kwargs, name = fuzz_one(data, valid)
+    names = {name, "u", "y"} if name in ("u", "y") else {name}
+    outcome(lambda: least_squares_gain(**kwargs), names)
+
+
+@FUZZ
+@given(prefilter=st.one_of(VALUES, st.tuples(NUMBERS, NUMBERS)), dt=st.one_of(NUMBERS,
+                                                                              st.just(0.02)))
+def test_data_filter_fuzzed(prefilter, dt):
+    """The estimator's data filter as coefficients: finite, or an error naming prefilter or dt."""
+    outcome(lambda: data_filter(prefilter, dt), {"prefilter", "dt"})
 
 @FUZZ
 @given(which=st.sampled_from(["rls", "rls-skip", "arx", "iv", "law"]), a=VALUES, b=VALUES,

@@ -338,8 +338,27 @@ def _prefilter_poles(prefilter, dt: float) -> tuple[tuple | None, float, float |
             or np.any(corners <= 0) or (len(corners) == 2 and corners[1] <= corners[0]):
         raise ValueError("prefilter must be a high-pass corner > 0 (rad/s) or a pair "
                          f"(high-pass, low-pass) with 0 < high < low; got {prefilter!r}")
+    corners = tuple(float(c) for c in corners)  # Python floats: c·dt overflows to inf quietly
     low_pass = math.exp(-corners[1] * dt) if len(corners) == 2 else None
-    return tuple(float(c) for c in corners), math.exp(-corners[0] * dt), low_pass
+    return corners, math.exp(-corners[0] * dt), low_pass
+
+
+def data_filter(prefilter, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """The estimator's data filter L(q⁻¹) = (1 − q⁻¹)/(1 − ρ q⁻¹) · [(1 − β)/(1 − β q⁻¹)]² of
+    :func:`regressor_kernel` as (numerator, denominator) coefficients in powers of q⁻¹, for
+    :func:`scipy.signal.lfilter`: ρ = e^{−ω_hp dt}, β = e^{−ω_lp dt} for ``prefilter`` =
+    (ω_hp, ω_lp) in rad/s (a single corner: the high-pass alone)."""
+    dt = _checks.positive("dt", dt)
+    if prefilter is None:
+        raise ValueError("prefilter must be a high-pass corner > 0 (rad/s) or a pair "
+                         "(high-pass, low-pass) with 0 < high < low; got None")
+    _, rho, beta = _prefilter_poles(prefilter, dt)
+    num, den = np.array([1.0, -1.0]), np.array([1.0, -rho])
+    if beta is not None:
+        section = np.array([1.0, -beta])
+        num = num * (1.0 - beta) ** 2
+        den = np.convolve(den, np.convolve(section, section))
+    return num, den
 
 
 class AIMC(IMC):
