@@ -51,8 +51,8 @@ from aimc.autoland.runway import Runway
 from aimc.campaigns.statistics import wilson_interval
 from aimc.controllers import EstimatorOptions, ModelStructure, SupervisorOptions
 from aimc.controllers.aimc import data_filter
-from aimc.experiments.identifiability import least_squares_gain
 from aimc.experiments.flare_study import rice_touchdown_sink
+from aimc.experiments.identifiability import least_squares_gain
 from aimc.jsbsim.model import SurfaceMap, geometric_height
 from aimc.uav.airframe import Airframe
 from aimc.uav.atmosphere import R_EARTH
@@ -303,6 +303,7 @@ def test_least_squares_gain_fuzzed(data):
 def test_data_filter_fuzzed(prefilter, dt):
     """The estimator's data filter as coefficients: finite, or an error naming prefilter or dt."""
     outcome(lambda: data_filter(prefilter, dt), {"prefilter", "dt"})
+
 
 @FUZZ
 @given(which=st.sampled_from(["rls", "rls-skip", "arx", "iv", "law"]), a=VALUES, b=VALUES,

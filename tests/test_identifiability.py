@@ -33,7 +33,8 @@ def _simulate(u, c=0.0):
 
 
 def _true_gain():
-    G = control.tf(np.concatenate([np.zeros(NK), B]), np.concatenate([A, np.zeros(NK + 1)]), DT)
+    # z⁻² (0.2 + 0.1 z⁻¹) / (1 − 1.5 z⁻¹ + 0.7 z⁻²) = (0.2 z + 0.1) / (z³ − 1.5 z² + 0.7 z)
+    G = control.tf([0.2, 0.1], [1.0, -1.5, 0.7, 0.0], DT)
     return float(abs(G(np.exp(1j * W * DT))))
 
 
@@ -42,9 +43,14 @@ def test_least_squares_gain_recovers_the_generating_model():
     y = _simulate(u)
     g = least_squares_gain(y, u, 3, 400, 2, 2, NK, W, DT)
     assert g == pytest.approx(_true_gain(), rel=1e-9)
-    # a larger structure holds the model too (the extra coefficients fit to zero)
-    assert least_squares_gain(y, u, 5, 400, 3, 4, 1, W, DT) == pytest.approx(_true_gain(),
-                                                                             rel=1e-8)
+    # with noise on the output, a larger structure (the lag's ARX(3, 4, 1)) is determined and
+    # close; noise-free, its regressors are rank-deficient (a common factor of A and B is free)
+    # and the record is refused
+    noisy = y + np.random.default_rng(6).normal(scale=1e-3, size=y.size)
+    assert least_squares_gain(noisy, u, 4, 400, 3, 4, 1, W, DT) == pytest.approx(_true_gain(),
+                                                                                 rel=0.02)
+    with pytest.raises(ValueError, match="y and u do not determine"):
+        least_squares_gain(y, u, 4, 400, 3, 4, 1, W, DT)
 
 
 def test_least_squares_gain_with_a_constant_term():
@@ -83,6 +89,31 @@ def test_data_filter_by_hand():
         data_filter(None, DT)
     with pytest.raises(ValueError, match="prefilter"):
         data_filter((25.0, 1.0), DT)
+    with pytest.raises(TypeError, match="prefilter"):
+        data_filter(True, DT)
+    with pytest.raises(ValueError, match="strictly inside"):
+        data_filter((1.0, 25.0), 1e-300)  # both poles round to 1
+
+
+def test_since_fault_shares_the_fault_studys_samples():
+    """One still-air landing: AIMC's column is the fault study's worst error of the same
+    landing, and the least-squares columns are finite and evaluated on those samples."""
+    from aimc.autoland import design_autopilot, fly
+    from aimc.experiments.fault_study import _gains
+    from aimc.experiments.identifiability import STRUCTURES, since_fault, summarise
+    from aimc.uav.faults import parse_faults
+
+    design = design_autopilot()
+    rows = since_fault("elevator=0.5@h=30", n=1, seed=3, design=design, every=2.0)
+    res = fly("aimc", seed=3, batch=1, design=design, faults=parse_faults("elevator=0.5@h=30"))
+    expected = _gains(res, 0, 1.0 / design.lam_q)["worst error"]
+    row = rows[0]
+    assert row["seed"] == 3
+    assert row["AIMC (the autopilot's estimator)"] == pytest.approx(expected, rel=1e-12)
+    for label in STRUCTURES:
+        assert 0.0 <= row[label + " at the end"] <= row[label] < 10.0
+    med, top = summarise(rows)["AIMC (the autopilot's estimator)"]
+    assert med == top == pytest.approx(expected, rel=1e-12)
 
 
 def test_data_filter_is_the_estimators_filter():

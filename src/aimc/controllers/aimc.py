@@ -329,6 +329,9 @@ def _prefilter_poles(prefilter, dt: float) -> tuple[tuple | None, float, float |
     """(corners, high-pass pole, low-pass pole or None) of the estimator's data filter."""
     if prefilter is None:
         return None, 0.0, None
+    if isinstance(prefilter, bool | np.bool_ | str | bytes):
+        raise TypeError("prefilter must be a high-pass corner (rad/s) or a pair (high-pass, "
+                        f"low-pass) of numbers; got {prefilter!r}")
     try:
         corners = np.atleast_1d(np.asarray(prefilter, dtype=float))
     except (TypeError, ValueError):
@@ -344,15 +347,32 @@ def _prefilter_poles(prefilter, dt: float) -> tuple[tuple | None, float, float |
 
 
 def data_filter(prefilter, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """The estimator's data filter L(q⁻¹) = (1 − q⁻¹)/(1 − ρ q⁻¹) · [(1 − β)/(1 − β q⁻¹)]² of
-    :func:`regressor_kernel` as (numerator, denominator) coefficients in powers of q⁻¹, for
-    :func:`scipy.signal.lfilter`: ρ = e^{−ω_hp dt}, β = e^{−ω_lp dt} for ``prefilter`` =
-    (ω_hp, ω_lp) in rad/s (a single corner: the high-pass alone)."""
+    """The estimator's data filter of :func:`regressor_kernel` as a transfer function,
+    L(q⁻¹) = (1 − q⁻¹)/(1 − ρ q⁻¹) · [(1 − β)/(1 − β q⁻¹)]², ρ = e^{−ω_hp dt}, β = e^{−ω_lp dt}.
+
+    Parameters
+    ----------
+    prefilter : float or (float, float)
+        The corners (rad/s): ω_hp alone (the high-pass only) or (ω_hp, ω_lp), 0 < ω_hp < ω_lp.
+    dt : float
+        Sample time (s), > 0, with each pole e^{−ω dt} strictly between 0 and 1 in floating
+        point (neither corner negligible nor beyond the sampling).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Numerator and denominator coefficients in powers of q⁻¹, for
+        :func:`scipy.signal.lfilter`.
+    """
     dt = _checks.positive("dt", dt)
     if prefilter is None:
         raise ValueError("prefilter must be a high-pass corner > 0 (rad/s) or a pair "
                          "(high-pass, low-pass) with 0 < high < low; got None")
     _, rho, beta = _prefilter_poles(prefilter, dt)
+    poles = (rho,) if beta is None else (rho, beta)
+    if not all(0.0 < p < 1.0 for p in poles):
+        raise ValueError(f"prefilter's corners times dt = {dt:g} s must give poles e^(-w dt) "
+                         f"strictly inside (0, 1); got {rho!r} and {beta!r} for {prefilter!r}")
     num, den = np.array([1.0, -1.0]), np.array([1.0, -rho])
     if beta is not None:
         section = np.array([1.0, -beta])

@@ -57,20 +57,31 @@ def safe(m: dict) -> bool:
                 and not m["tipped_over"])
 
 
+def settled_samples(res, member: int) -> tuple[float, np.ndarray]:
+    """(the first fault's time, the indices of the recorded samples from :data:`SETTLE` after
+    it to touchdown, in the air) of one member of a recorded landing; (NaN, no indices)
+    without a fault."""
+    t, s, m = res.t, res.series, res.metrics[member]
+    times = res.fault_times[:, member] if res.fault_times is not None else np.array([])
+    if not (times.size and np.isfinite(times).any()):
+        return math.nan, np.array([], dtype=int)
+    t_fault = float(np.nanmin(times))
+    t_end = m["time"] if m["touched_down"] else float(t[-1])
+    sel = (t >= t_fault + SETTLE) & (t < t_end) & (s["wow"][:, member] == 0)
+    return t_fault, np.flatnonzero(sel)
+
+
 def _gains(res, member: int, w_loop: float) -> dict:
     """AIMC's model gain and the true one just before the fault and at touchdown, and the worst
     relative error from :data:`SETTLE` after the fault to touchdown, of one member."""
     t, s, m = res.t, res.series, res.metrics[member]
     out = {"model before": math.nan, "true before": math.nan, "worst error": math.nan}
-    times = res.fault_times[:, member] if res.fault_times is not None else np.array([])
-    t_fault = float(np.nanmin(times)) if times.size and np.isfinite(times).any() else math.nan
-    t_end = m["time"] if m["touched_down"] else float(t[-1])
+    t_fault, sel = settled_samples(res, member)
     mg, tg = s["model_gain"][:, member], s["true_gain"][:, member]
     if math.isfinite(t_fault):
         i = max(int(np.searchsorted(t, t_fault - 1e-6)) - 1, 0)  # the last sample before it
         out["model before"], out["true before"] = float(mg[i]), float(tg[i])
-        sel = (t >= t_fault + SETTLE) & (t < t_end) & (s["wow"][:, member] == 0)
-        if sel.any():
+        if sel.size:
             out["worst error"] = float(np.max(np.abs(mg[sel] / tg[sel] - 1.0)))
     out["model at touchdown"] = m.get("model_gain", math.nan)
     out["true at touchdown"] = m.get("true_gain", math.nan)

@@ -5,17 +5,19 @@ AIMC's worst gain error after an elevator fault (the fault study's re-identifica
 estimator — forgetting, prior, covariance bound, supervisor — and to the data the flight gives.
 :func:`since_fault` separates the two: it flies AIMC with the fault, and at every ``every``
 seconds from the settling time to touchdown fits ARX models by ordinary least squares
-(:func:`least_squares_gain`, numpy's ``lstsq``) to *all* the data recorded since the fault —
-the estimate of an estimator that knows when the fault came, forgets everything before it and
-nothing after, with no prior — and measures the fit's gain at the loop bandwidth 1/λ0 against
-the aircraft's (:func:`~aimc.uav.pitch_gain.pitch_rate_gain`), beside AIMC's own. Where even
-that estimate is off by more than the bound on a structure, no tuning of the recursive
-estimator on that structure and those data gets within it.
+(:func:`least_squares_gain`, numpy's ``lstsq``) to *all* the equations recorded since the
+fault — the estimate of an estimator that knows when the fault came, uses no equation from
+before it and forgets none after, and has no prior — and measures the fit's gain at the loop
+bandwidth 1/λ0 against the aircraft's (:func:`~aimc.uav.pitch_gain.pitch_rate_gain`), beside
+AIMC's own. Where that estimate misses the bound on a structure, unweighted least squares on
+these data does not meet it; a weighting or a prior the fit does not have might.
 
 The structures (:data:`STRUCTURES`): the internal model's ARX(2, 2, 3), whose dead time stands
 for the elevator's lag, and ARX(3, 4, 1), which holds the lag itself, both on the estimator's
 band-passed data (:func:`~aimc.controllers.aimc.data_filter` with the autopilot's
-:data:`~aimc.autoland.autopilot.PREFILTER`); and ARX(3, 4, 1) on the raw data with a constant
+:data:`~aimc.autoland.autopilot.PREFILTER`, run through the whole flight as the estimator's
+filter is, so that for a second or so after the fault the filtered signals still carry the
+high-pass's memory of the flight before it); and ARX(3, 4, 1) on the raw data with a constant
 term, in which the fault's step of the trim elevator is consistent data rather than a decaying
 input the high-pass leaves behind. The output is the measured pitch rate, the input the
 elevator command (AIMC's input is the feed-forward less it: the gain's magnitude does not see
@@ -34,7 +36,7 @@ from ..autoland import design_autopilot, fly
 from ..autoland.autopilot import PREFILTER
 from ..controllers.aimc import data_filter
 from ..uav.faults import parse_faults
-from .fault_study import SETTLE
+from .fault_study import settled_samples
 
 #: label → (na, nb, nk, data): "band-pass" (the estimator's filter, no constant term) or
 #: "offset" (raw data and a constant term).
@@ -48,13 +50,34 @@ AIMC_LABEL = "AIMC (the autopilot's estimator)"
 
 def least_squares_gain(y, u, start: int, stop: int, na: int, nb: int, nk: int, omega: float,
                        dt: float, offset: bool = False) -> float:
-    """|B(z)/A(z)| at z = e^{jω dt} of the ARX model A(q⁻¹) y = q^(−nk) B(q⁻¹) u (+ c with
-    ``offset``) fitted by least squares to the equations of samples ``start`` … ``stop`` − 1:
+    """The gain |B(z)/A(z)| at z = e^{jω dt} of an ARX model fitted by least squares.
+
+    The model is A(q⁻¹) y = q^(−nk) B(q⁻¹) u (+ c with ``offset``), fitted to the equations of
+    samples ``start`` … ``stop`` − 1:
     y(k) = −a₁ y(k−1) − … − a_na y(k−na) + b₀ u(k−nk) + … + b_(nb−1) u(k−nk−nb+1) (+ c).
 
-    ``y`` and ``u`` are 1-D records of one length, u(k) the input applied from sample k on;
-    ``start`` must leave the regressor's history inside the record (start ≥ max(na, nk + nb − 1))
-    and the window must hold at least as many equations as parameters.
+    Parameters
+    ----------
+    y, u : (T,) array_like
+        The output and the input, finite; u(k) is the input applied from sample k on.
+    start, stop : int
+        The equations fitted: start ≥ max(na, nk + nb − 1) (the regressor's history inside the
+        record), stop ≤ T, and at least as many equations as parameters.
+    na, nb, nk : int
+        The structure: na ≥ 0 a-coefficients, nb ≥ 1 b-coefficients, nk ≥ 1 samples of delay.
+    omega : float
+        Frequency (rad/s) of the gain, in (0, π/dt].
+    dt : float
+        Sample time (s), > 0.
+    offset : bool, default False
+        Fit a constant term c as well.
+
+    Returns
+    -------
+    float
+        The gain (the delay's magnitude is 1). A record that does not determine the parameters
+        (rank-deficient regressors: too little excitation, or a structure larger than the data
+        need) is refused with a ValueError naming ``y`` and ``u``.
     """
     y = _checks.finite_array("y", y, ndim=1)
     u = _checks.finite_array("u", u, ndim=1)
@@ -88,7 +111,11 @@ def least_squares_gain(y, u, start: int, stop: int, na: int, nb: int, nk: int, o
     columns = [-y[k - i] for i in range(1, na + 1)] + [u[k - nk - j] for j in range(nb)]
     if offset:
         columns.append(np.ones(len(k)))
-    theta = np.linalg.lstsq(np.column_stack(columns), y[k], rcond=None)[0]
+    theta, _, rank, _ = np.linalg.lstsq(np.column_stack(columns), y[k], rcond=None)
+    if rank < n_par:
+        raise ValueError(f"y and u do not determine the {n_par} parameters on samples "
+                         f"{start}–{stop - 1} (the regressors' rank is {rank}): too little "
+                         f"excitation, or a structure larger than the data need")
     zinv = np.exp(-1j * omega * dt)
     a = 1.0 + sum(theta[i] * zinv ** (i + 1) for i in range(na))
     b = sum(theta[na + j] * zinv ** j for j in range(nb))
@@ -102,12 +129,31 @@ def least_squares_gain(y, u, start: int, stop: int, na: int, nb: int, nk: int, o
 
 def since_fault(spec: str = "elevator=0.5@h=30", n: int = 8, seed: int = 1, *,
                 turbulence: str = "none", design=None, every: float = 0.2) -> list[dict]:
-    """``n`` AIMC landings with the faults of ``spec`` (seeds ``seed`` …), and per landing the
-    worst |gain / true − 1| from :data:`~aimc.experiments.fault_study.SETTLE` after the fault
-    to touchdown: AIMC's internal model's (every control period) and, every ``every`` seconds,
-    each of :data:`STRUCTURES` fitted to all the data since the fault
-    (:func:`least_squares_gain`). Landings without a fault, or touching down within the
-    settling time, have NaN."""
+    """AIMC's re-identification beside least squares on all the data since the fault.
+
+    Parameters
+    ----------
+    spec : str
+        The faults (the ``aimc landing --fault`` grammar, :func:`~aimc.uav.faults.parse_faults`).
+    n : int, default 8
+        Landings, one batch (recorded; seeds ``seed`` … ``seed + n − 1``).
+    seed : int, default 1
+    turbulence : {"none", "light", "moderate", "severe"}, default "none"
+    design : AutopilotDesign, optional
+        Default: :func:`~aimc.autoland.design_autopilot`'s.
+    every : float, default 0.2
+        Seconds between the least-squares fits.
+
+    Returns
+    -------
+    list of dict
+        Per landing: ``"seed"``; under :data:`AIMC_LABEL` and each label of
+        :data:`STRUCTURES` the worst |gain / true − 1| over the samples of
+        :func:`~aimc.experiments.fault_study.settled_samples` (AIMC's every control period, the
+        fits every ``every`` s, each on every equation from the first sample measured after
+        the fault to that sample); and under ``label + " at the end"`` the error of the last
+        of those fits. NaN for a landing without a fault or without a settled sample.
+    """
     faults = parse_faults(spec)
     n = _checks.integer("n", n, minimum=1)
     seed = _checks.integer("seed", seed, minimum=0)
@@ -117,19 +163,14 @@ def since_fault(spec: str = "elevator=0.5@h=30", n: int = 8, seed: int = 1, *,
     res = fly("aimc", turbulence=turbulence, seed=seed, batch=n, design=design, faults=faults)
     num, den = data_filter(PREFILTER, dt)
     stride = max(1, round(every / dt))
+    s = res.series
     rows = []
     for i in range(n):
-        row = {"seed": seed + i, AIMC_LABEL: math.nan, **{k: math.nan for k in STRUCTURES}}
+        row = {"seed": seed + i, AIMC_LABEL: math.nan}
+        for label in STRUCTURES:
+            row[label] = row[label + " at the end"] = math.nan
         rows.append(row)
-        times = res.fault_times[:, i]
-        m = res.metrics[i]
-        if not np.isfinite(times).any():
-            continue
-        t_fault = float(np.nanmin(times))
-        t_end = m["time"] if m["touched_down"] else float(res.t[-1])
-        s = res.series
-        sel = np.flatnonzero((res.t >= t_fault + SETTLE) & (res.t < t_end)
-                             & (s["wow"][:, i] == 0))
+        t_fault, sel = settled_samples(res, i)
         if not sel.size:
             continue
         true = s["true_gain"][:, i]
@@ -138,7 +179,8 @@ def since_fault(spec: str = "elevator=0.5@h=30", n: int = 8, seed: int = 1, *,
         u = np.radians(s["elevator"][:, i])
         data = {"band-pass": (signal.lfilter(num, den, q), signal.lfilter(num, den, u)),
                 "offset": (q, u)}
-        first = int(np.searchsorted(res.t, t_fault - 1e-9))  # the first sample after it
+        # sample j holds the pitch rate measured and the elevator commanded at t[j] − dt
+        first = int(np.searchsorted(res.t - dt, t_fault - 1e-9))
         for label, (na, nb, nk, kind) in STRUCTURES.items():
             yk, uk = data[kind]
             start = first + max(na, nk + nb - 1)
@@ -146,14 +188,15 @@ def since_fault(spec: str = "elevator=0.5@h=30", n: int = 8, seed: int = 1, *,
                                              offset=kind == "offset") / true[j] - 1.0)
                       for j in sel[::stride]]
             row[label] = float(max(errors))
+            row[label + " at the end"] = float(errors[-1])
     return rows
 
 
 def summarise(rows: list[dict]) -> dict:
-    """Median and maximum over the landings of each column of :func:`since_fault` (NaN
-    landings left out)."""
+    """(median, maximum) over the landings of each column of :func:`since_fault` but the seed
+    (NaN landings left out)."""
     out = {}
-    for label in (AIMC_LABEL, *STRUCTURES):
+    for label in (k for k in rows[0] if k != "seed") if rows else ():
         v = np.array([r[label] for r in rows], dtype=float)
         v = v[np.isfinite(v)]
         out[label] = ((float(np.median(v)), float(v.max())) if v.size else (math.nan, math.nan))
