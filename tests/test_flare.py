@@ -501,3 +501,22 @@ def test_derotation_brings_the_pitch_command_to_the_ground_attitude(design, flar
         f = min(k * design.dt / ramp, 1.0)
         expected = theta + (THETA_GROUND - theta) * f
         assert ap.theta_cmd[0] == pytest.approx(expected, abs=1e-6), k
+
+
+def test_rice_touchdown_sink_against_quadrature():
+    """Rice's mean touchdown sink, E[v²; v > 0] / E[v; v > 0] for a Gaussian sink, against
+    scipy's quadrature of the Gaussian density, with its two limits (no spread: the mean; no
+    mean: √(π/2) σ) and a spread so small that the density underflows."""
+    from scipy import integrate, stats
+
+    from aimc.experiments.flare_study import rice_touchdown_sink
+
+    for mean, std in ((0.25, 0.33), (0.5, 0.7), (1.0, 0.1), (0.05, 1.5)):
+        pdf = stats.norm(mean, std).pdf
+        first = integrate.quad(lambda v, p=pdf: v * p(v), 0.0, mean + 12 * std)[0]
+        second = integrate.quad(lambda v, p=pdf: v * v * p(v), 0.0, mean + 12 * std)[0]
+        assert rice_touchdown_sink(mean, std) == pytest.approx(second / first, rel=1e-8)
+    assert rice_touchdown_sink(0.4, 0.0) == 0.4
+    assert rice_touchdown_sink(1e-12, 0.5) == pytest.approx(math.sqrt(math.pi / 2) * 0.5,
+                                                           rel=1e-9)
+    assert rice_touchdown_sink(100.0, 1e-300) == pytest.approx(100.0, rel=1e-12)

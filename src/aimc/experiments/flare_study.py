@@ -233,15 +233,17 @@ def rice_touchdown_sink(mean: float, std: float) -> float:
     crossings of a level are weighted by the crossing speed, so the sink at a crossing has the
     density v φ(v) / E[v⁺] for v > 0 and the mean E[v²; v > 0] / E[v; v > 0]. It exceeds
     ``mean`` by about std²/mean, and no mean brings it below about 1.3 std."""
-    from scipy.stats import norm
-
     mu = _checks.in_range("mean", mean, 0.0, 100.0, low_open=True)
     s = _checks.in_range("std", std, 0.0, 100.0)
     if s == 0.0:
         return mu
     a = mu / s
-    first = mu * norm.cdf(a) + s * norm.pdf(a)  # E[v; v > 0]
-    second = (mu * mu + s * s) * norm.cdf(a) + mu * s * norm.pdf(a)  # E[v²; v > 0]
+    # the standard normal's density and distribution at a, in Python floats (a² overflows to
+    # inf quietly for a tiny std, where the density is 0)
+    pdf = math.exp(-0.5 * a * a) / math.sqrt(2.0 * math.pi)
+    cdf = 0.5 * math.erfc(-a / math.sqrt(2.0))
+    first = mu * cdf + s * pdf  # E[v; v > 0]
+    second = (mu * mu + s * s) * cdf + mu * s * pdf  # E[v²; v > 0]
     return second / first
 
 
