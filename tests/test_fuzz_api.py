@@ -483,6 +483,9 @@ FOUND = [
      "reference must be a real number"),
     (lambda: robust_lambda(NOMINAL, uncertainty=lambda w: 0.2 + 0 * w, omega=[1e300]), None,
      None),
+    (lambda: simulate(NOMINAL, AIMC(NOMINAL, 2.0, DT), 2 * DT, DT, reference=3.96e307),
+     ValueError, r"reference must lie within ±1e\+100"),
+    (lambda: Flare().duration(2.2e-309), None, None),  # a subnormal sink: a bracket of 1e308 s
 ]
 
 

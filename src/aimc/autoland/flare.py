@@ -249,6 +249,8 @@ class Flare:
             return s_td * t + (s0 - s_td) * tau * (1.0 - math.exp(-t / tau)) - h
 
         # gap rises from −h at t = 0 (its slope is the commanded sink, > 0); at the upper end
-        # of the bracket it is ≥ 0 (h ≥ τ_f s₀ bounds the exponential's part)
-        upper = h / min(s_td, s0) if s0 > 0 else h / s_td + tau
+        # of the bracket it is ≥ 0: the command is at least s_td when s₀ ≥ s_td, and otherwise
+        # falls short of s_td t by less than (s_td − s₀) τ_f (a bracket that stays short however
+        # small s₀ is)
+        upper = h / s_td + (tau if s0 < s_td else 0.0)
         return float(brentq(gap, 0.0, upper))

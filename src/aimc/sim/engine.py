@@ -71,6 +71,12 @@ class Actuator:
         return np.clip(u, *self.limits)
 
 
+#: The largest magnitude a reference or disturbance sample may have: beyond it a controller's
+#: products (a gain times the signal, the estimator's φᵀFφ) leave the floating-point range
+#: within a sample or two.
+MAX_SIGNAL = 1e100
+
+
 def _series(name: str, spec, t: np.ndarray, N: int) -> np.ndarray:
     """Evaluate a signal spec on the time grid as an (n, N) array."""
     n = t.size
@@ -91,6 +97,9 @@ def _series(name: str, spec, t: np.ndarray, N: int) -> np.ndarray:
                          f"{v.shape}")
     if not np.all(np.isfinite(v)):
         raise ValueError(f"{name} must be finite")
+    if v.size and np.max(np.abs(v)) > MAX_SIGNAL:
+        raise ValueError(f"{name} must lie within ±{MAX_SIGNAL:g} (signals of order one: "
+                         f"docs/adaptation.md); got values up to {np.max(np.abs(v)):g}")
     return v
 
 
@@ -191,6 +200,7 @@ def simulate(
     t_final, dt : float
         Length of the run and sample time (s, > 0).
     reference : number, callable of t, or array over the samples
+        Finite, within ±:data:`MAX_SIGNAL` (as are the disturbances).
     disturbance : Disturbance or dict with keys ``input``/``output``
     noise : float or (N,) array
         Standard deviation of white Gaussian measurement noise.
