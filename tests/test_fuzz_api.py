@@ -554,6 +554,15 @@ def test_height_law_command_stays_between_its_ends(h, hf, s0, s_td):
         assert s_td - 1e-12 <= out <= max(s0, s_td) + 1e-9 * max(1.0, abs(s0))
 
 
+def test_height_law_command_for_a_huge_height_does_not_overflow():
+    """Found at 100 times the examples: h / h_f overflowed (with a warning) for h near the float
+    range; the command is s₀ there, computed without a floating-point exception."""
+    from aimc.autoland.flare import height_sink
+
+    with np.errstate(all="raise"):
+        assert float(height_sink(8.98846567431158e307, 0.5, 2.0, 1.0)) == 2.0
+
+
 @FUZZ
 @given(data=st.data(), which=st.sampled_from(sorted(LANDING_FUNCTIONS)))
 def test_landing_functions_one_argument(data, which):

@@ -131,7 +131,9 @@ def height_sink(height, flare_height, sink0, sink_target):
     ``height`` h (m) in a flare that began at ``flare_height`` h_f with the sink ``sink0`` s₀:
     the command of the height law (:attr:`Flare.law`), a ufunc that compiled kernels call
     too."""
-    frac = np.minimum(np.maximum(height / flare_height, 0.0), 1.0)
+    # clipped before the division, which then cannot overflow for a huge height (the same
+    # numbers: h_f / h_f is 1); a nan height stays nan
+    frac = np.maximum(np.minimum(height, flare_height), 0.0) / flare_height
     return sink_target + np.maximum(sink0 - sink_target, 0.0) * frac
 
 
