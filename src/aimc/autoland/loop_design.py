@@ -410,8 +410,9 @@ def design_autopilot(params=None, dt: float = 0.02,
     D = _delay(tau)
     tau_e = model.elevator_tau
     # the internal model: Gm = −q/δe at the nominal condition (eq. 35), elevator lag as delay
-    gm = DelayedTF(-lin_nom.q_over_de(), tau_e)
-    mismatch = float(abs(lin_land.q_over_de()(1j / lam_q)) / abs(lin_nom.q_over_de()(1j / lam_q)))
+    q_nom = lin_nom.q_over_de()
+    gm = DelayedTF(-q_nom, tau_e)
+    mismatch = float(abs(lin_land.q_over_de()(1j / lam_q)) / abs(q_nom(1j / lam_q)))
     arx = gm.discretize(dt, fractional="round")  # whole samples: a 4-parameter ARX(2, 2, nk)
     # inner loop as designed, closed on the landing model with the real elevator lag (the loop
     # the outer loops see)
