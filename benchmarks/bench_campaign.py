@@ -1,6 +1,7 @@
 """Campaign throughput: AIMC landings in light turbulence with the flare, in one process as a
-batch, beside the aircraft's RK4 steps alone for the same landings (the ceiling), one recorded
-landing, and the same landings as a campaign through one and two local Dask workers."""
+batch on the object path and in the compiled loop, beside the aircraft's RK4 steps alone for the
+same landings (the ceiling), one recorded landing on each path, and the same landings as a
+campaign (the compiled loop) through one and two local Dask workers."""
 
 from __future__ import annotations
 
@@ -53,37 +54,45 @@ def run() -> list[dict]:
     design = design_autopilot()
     spec = _spec(LANDINGS)
     seeds = landing_seeds(1, spec.cells[0], range(LANDINGS))
-    fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds[:4], batch=4, design=design, record=False)
     rows = []
-    t0 = time.perf_counter()
-    res = fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds, batch=LANDINGS, design=design,
-              record=False)
-    t_batch = time.perf_counter() - t0
-    touched = sum(m["touched_down"] for m in res.metrics)
-    rows.append({"case": f"in-process batch of {LANDINGS} (one core)", "landings": LANDINGS,
-                 "wall (s)": t_batch, "landings/s": LANDINGS / t_batch,
-                 "note": f"{touched} touched down"})
+    t_path = {}
+    for compiled, path in ((False, "object path"), (True, "compiled loop")):
+        fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds[:4], batch=4, design=design,
+            record=False, compiled=compiled)  # compile
+        t0 = time.perf_counter()
+        res = fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds, batch=LANDINGS, design=design,
+                  record=False, compiled=compiled)
+        t_path[compiled] = time.perf_counter() - t0
+        touched = sum(m["touched_down"] for m in res.metrics)
+        rows.append({"case": f"in-process batch of {LANDINGS}, {path} (one core)",
+                     "landings": LANDINGS, "wall (s)": t_path[compiled],
+                     "landings/s": LANDINGS / t_path[compiled],
+                     "note": f"{touched} touched down" + (
+                         f"; {t_path[False] / t_path[True]:.2f} × the object path"
+                         if compiled else "")})
+    t_batch = t_path[True]
     for size in (CHUNK, SMALL_CHUNK):
         t0 = time.perf_counter()
         for k in range(0, LANDINGS, size):
             fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds[k: k + size], batch=size,
-                design=design, record=False)
+                design=design, record=False, compiled=True)
         t = time.perf_counter() - t0
-        rows.append({"case": f"in-process, chunks of {size} one after another",
+        rows.append({"case": f"in-process, compiled, chunks of {size} one after another",
                      "landings": LANDINGS, "wall (s)": t, "landings/s": LANDINGS / t,
                      "note": f"{LANDINGS // size} batches"})
     steps = round(res.duration / 0.01)
     t_ceiling = _ceiling(LANDINGS, steps, seeds)
     rows.append({"case": "ceiling: the aircraft's RK4 steps alone, same landings", "landings":
                  LANDINGS, "wall (s)": t_ceiling, "landings/s": LANDINGS / t_ceiling,
-                 "note": f"{steps} steps of 0.01 s; the landings reach "
+                 "note": f"{steps} steps of 0.01 s; the compiled landings reach "
                          f"{t_ceiling / t_batch:.0%} of it"})
-    fly("aimc", (6.0, 10.0, 0.0), design=design)
-    t0 = time.perf_counter()
-    fly("aimc", (6.0, 10.0, 0.0), design=design)
-    t_one = time.perf_counter() - t0
-    rows.append({"case": "one recorded AIMC landing, windward", "landings": 1,
-                 "wall (s)": t_one, "landings/s": 1.0 / t_one, "note": "time series kept"})
+    for compiled, path in ((False, "object path"), (True, "compiled loop")):
+        fly("aimc", (6.0, 10.0, 0.0), design=design, compiled=compiled)
+        t0 = time.perf_counter()
+        fly("aimc", (6.0, 10.0, 0.0), design=design, compiled=compiled)
+        t_one = time.perf_counter() - t0
+        rows.append({"case": f"one recorded AIMC landing, windward, {path}", "landings": 1,
+                     "wall (s)": t_one, "landings/s": 1.0 / t_one, "note": "time series kept"})
     rates = {}
     for n in WORKERS:
         with tempfile.TemporaryDirectory() as tmp:
@@ -93,8 +102,8 @@ def run() -> list[dict]:
                      "landings": summary.flown, "wall (s)": summary.seconds,
                      "landings/s": summary.working_rate,
                      "note": (f"{summary.working_rate / (LANDINGS / t_batch):.0%} of the "
-                              f"in-process batch; {summary.rate:.1f}/s with the cluster's "
-                              f"{summary.startup:.1f} s start-up")})
+                              f"compiled in-process batch; {summary.rate:.1f}/s with the "
+                              f"cluster's {summary.startup:.1f} s start-up")})
     per_worker = rates[max(WORKERS)] / max(WORKERS)
     rows.append({"case": f"projected: {CLUSTER_WORKERS} workers at the 2-worker rate per worker",
                  "landings": "—", "wall (s)": "—",

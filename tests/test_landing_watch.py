@@ -41,8 +41,9 @@ def test_rollout_against_rotations_from_euler_angles():
     offset0 = rng.uniform(0.0, 3.0, N)
     out = [offset0.copy(), np.zeros(N, bool), np.zeros(N, bool), np.zeros(N, bool)]
     tip_angle = 0.5
+    X_stop, points_stop = np.full((N, N_STATE), np.nan), np.full((N, 4, 3), np.nan)
     n = _rollout(X, speed, points, tips, tip_angle, touched, stopped_at.copy(), out[0], out[1],
-                 out[2], out[3])
+                 out[2], out[3], X_stop, points_stop)
     expected_stops = 0
     for i in range(N):
         rolling = touched[i] and np.isnan(stopped_at[i])
@@ -58,6 +59,11 @@ def test_rollout_against_rotations_from_euler_angles():
         assert out[2][i] == (abs(angles[i, 0]) >= tip_angle)
         assert out[3][i] == (speed[i] < STOP_SPEED)
         expected_stops += speed[i] < STOP_SPEED
+        if out[3][i]:  # where it stopped is kept for the runway's verdict
+            np.testing.assert_array_equal(X_stop[i], X[i])
+            np.testing.assert_array_equal(points_stop[i], points[i])
+        else:
+            assert np.isnan(X_stop[i]).all() and np.isnan(points_stop[i]).all()
     assert n == expected_stops > 0
     # both outcomes occur among the members rolling
     assert 0 < out[1].sum() < N and 0 < out[2].sum() < N

@@ -50,6 +50,7 @@ import numpy as np
 from numba import njit
 
 from .. import _checks
+from ..models.arx import ARX
 from ..uav.aircraft import Aircraft
 from ..uav.airframe import Airframe
 from ..uav.dynamics import (
@@ -240,12 +241,13 @@ def _after_step(touched, wow, wheel_height, stopped_at, max_lift, new):
 
 @njit(cache=True)
 def _rollout(X, ground_speed, points, tips, tip_angle, touched, stopped_at, max_offset,
-             wing_strike, tipped, stop):
+             wing_strike, tipped, stop, X_stop, points_stop):
     """One control period's roll-out watch for every member on the ground and not yet stopped
     (:meth:`_Touchdowns.ground`): the wheels' largest offset from the centreline, a wing tip
     at the runway, the bank past ``tip_angle``, and the stop (below :data:`STOP_SPEED`: its
-    north into ``stopped_at``, flagged in ``stop``; returns how many stopped). ``points``
-    (N, ≥3, 3) the nose and main wheels in body axes, ``tips`` (2, 3) the wing tips."""
+    north into ``stopped_at``, its state and contact points into ``X_stop`` and
+    ``points_stop``, flagged in ``stop``; returns how many stopped). ``points`` (N, 4, 3)
+    the nose and main wheels and the tail in body axes, ``tips`` (2, 3) the wing tips."""
     n = 0
     for i in range(X.shape[0]):
         stop[i] = False
@@ -264,6 +266,8 @@ def _rollout(X, ground_speed, points, tips, tip_angle, touched, stopped_at, max_
         tipped[i] = tipped[i] or abs(math.atan2(r21, r22)) >= tip_angle
         if ground_speed[i] < STOP_SPEED:
             stopped_at[i] = X[i, X_PN]
+            X_stop[i] = X[i]
+            points_stop[i] = points[i]
             stop[i] = True
             n += 1
     return n
@@ -304,6 +308,21 @@ class _Touchdowns:
         self.tipped = np.zeros(N, dtype=bool)
         self._new = np.zeros(N, dtype=bool)
         self._stop = np.zeros(N, dtype=bool)
+        # what the touchdown metrics are computed from (:meth:`result`), kept at the first
+        # contact: the states before and after its step, the lowest wheel's heights then, the
+        # time after it, the mean wind and the gust, the contact points, the flare's height,
+        # and with AIMC the internal model's coefficients, λ and the true gain at 1/λ0; and at
+        # the stop the state and the contact points (where the main wheels stopped)
+        self.contact = {"X_before": np.zeros((N, 17)), "X": np.zeros((N, 17)),
+                        "h_before": np.zeros(N), "h": np.zeros(N), "t": np.zeros(N),
+                        "wind": np.zeros((N, 3)), "gust": np.zeros((N, 3)),
+                        "points": np.zeros((N, 4, 3)), "flare_height": np.zeros(N),
+                        "true_gain": np.zeros(N), "lambda": np.zeros(N)}
+        if self.adaptive:
+            a, b = ap.inner.model_coefficients()
+            self.contact["a"], self.contact["b"] = np.zeros_like(a), np.zeros_like(b)
+        self.X_stop = np.zeros((N, 17))
+        self.points_stop = np.zeros((N, 4, 3))
         # touched.all(), touched.any() and the count of stops, kept as they change (at a first
         # contact, at a stop) so that the per-step path makes no numpy call to learn them
         self._all_touched = self._any_touched = False
@@ -323,26 +342,42 @@ class _Touchdowns:
         if _after_step(self.touched, ac.weight_on_wheels, ac.wheel_height, self.stopped_at,
                        self.max_lift, self._new):
             for i in np.flatnonzero(self._new):
-                self.metrics[i] = self._contact(ac, i)
+                self._keep_contact(ac, i)
             self._any_touched, self._all_touched = True, bool(self.touched.all())
 
-    def _contact(self, ac: Aircraft, i: int) -> dict:
-        """Aircraft i's touchdown metrics, interpolated to the instant of contact."""
-        wind_i, gust_i = ac.wind.ned[i], ac.wind.gust[i]
-        t = ac.time
-        f = _contact_fraction(self._h_before[i], ac.wheel_height[i])
-        points = ac.contact_points[i]
-        m = _interpolate(
-            touchdown_metrics(self._X_before[i], wind_i, gust_i, t - ac.dt, self.params, points),
-            touchdown_metrics(ac.X[i], wind_i, gust_i, t, self.params, points), f)
-        wheels = _points_ned(ac.X[i: i + 1], points[:3])[0]
-        m["on_runway"] = bool(np.all(self.runway.contains(wheels[:, 0], wheels[:, 1])))
-        m["flare_height"] = float(self.ap.flare_height[i])
+    def _keep_contact(self, ac: Aircraft, i: int) -> None:
+        """Keep what aircraft i's touchdown metrics come from (:attr:`contact`)."""
+        c = self.contact
+        c["X_before"][i], c["X"][i] = self._X_before[i], ac.X[i]
+        c["h_before"][i], c["h"][i] = self._h_before[i], ac.wheel_height[i]
+        c["t"][i] = ac.time
+        c["wind"][i], c["gust"][i] = ac.wind.ned[i], ac.wind.gust[i]
+        c["points"][i] = ac.contact_points[i]
+        c["flare_height"][i] = self.ap.flare_height[i]
         if self.adaptive:
-            model = self.ap.inner.current_model(i)
+            a, b = self.ap.inner.model_coefficients()
+            c["a"][i], c["b"][i] = a[i], b[i]
+            c["true_gain"][i] = ac.pitch_gain(self.w_loop)[i]
+            c["lambda"][i] = self.ap.inner.log["lam"][i]
+
+    def _contact(self, i: int, dt: float) -> dict:
+        """Aircraft i's touchdown metrics, interpolated to the instant of contact in the
+        integration step ``dt`` (s) that reached it."""
+        c = self.contact
+        wind_i, gust_i, t, points = c["wind"][i], c["gust"][i], c["t"][i], c["points"][i]
+        f = _contact_fraction(c["h_before"][i], c["h"][i])
+        m = _interpolate(
+            touchdown_metrics(c["X_before"][i], wind_i, gust_i, t - dt, self.params, points),
+            touchdown_metrics(c["X"][i], wind_i, gust_i, t, self.params, points), f)
+        wheels = _points_ned(c["X"][i: i + 1], points[:3])[0]
+        m["on_runway"] = bool(np.all(self.runway.contains(wheels[:, 0], wheels[:, 1])))
+        m["flare_height"] = float(c["flare_height"][i])
+        if self.adaptive:
+            inner = self.ap.inner
+            model = ARX(c["a"][i], c["b"][i], inner.model.nk, inner.dt)
             m["model_gain"] = float(abs(model.frequency_response([self.w_loop])[0]))
-            m["true_gain"] = float(ac.pitch_gain(self.w_loop)[i])
-            m["lambda"] = float(self.ap.inner.log["lam"][i])
+            m["true_gain"] = float(c["true_gain"][i])
+            m["lambda"] = float(c["lambda"][i])
         return m
 
     def ground(self, ac: Aircraft) -> None:
@@ -353,23 +388,30 @@ class _Touchdowns:
         run going (:func:`_rollout`)."""
         if not self._any_touched:
             return
-        X, points = ac.X, ac.contact_points
-        n = _rollout(X, ac.signals[:, S_GROUND_SPEED], points, self.tips, self.tip_angle,
-                     self.touched, self.stopped_at, self.max_offset, self.wing_strike,
-                     self.tipped, self._stop)
-        if n:
-            stop = self._stop
-            mains = _points_ned(X[stop], points[stop, 1:3])
-            self.stopped_on_runway[stop] = np.all(
-                self.runway.contains(mains[..., 0], mains[..., 1]), axis=1)
-            self._n_stopped += n
+        n = _rollout(ac.X, ac.signals[:, S_GROUND_SPEED], ac.contact_points, self.tips,
+                     self.tip_angle, self.touched, self.stopped_at, self.max_offset,
+                     self.wing_strike, self.tipped, self._stop, self.X_stop, self.points_stop)
+        self._n_stopped += n
 
     @property
     def all_stopped(self) -> bool:
         return self._n_stopped == self.touched.size
 
+    def results(self, dt: float) -> list[dict]:
+        """Every aircraft's metrics (the module docstring's), after a run of integration steps
+        of ``dt`` (s)."""
+        stopped = np.flatnonzero(~np.isnan(self.stopped_at))
+        if stopped.size:
+            mains = _points_ned(self.X_stop[stopped], self.points_stop[stopped, 1:3])
+            self.stopped_on_runway[stopped] = np.all(
+                self.runway.contains(mains[..., 0], mains[..., 1]), axis=1)
+        for i in np.flatnonzero(self.touched):
+            self.metrics[i] = self._contact(i, dt)
+        return [self.result(i) for i in range(self.touched.size)]
+
     def result(self, i: int) -> dict:
-        """Aircraft i's metrics (the module docstring's)."""
+        """Aircraft i's metrics (the module docstring's), once :meth:`results` has computed
+        the touchdowns'."""
         if self.metrics[i] is None:
             return {"touched_down": False, "time": float("nan"), "bounced": False,
                     "on_runway": False, "rollout_distance": float("nan"), "stopped": False,
@@ -429,37 +471,55 @@ class _Recorder:
     _DEGREES = ("pitch", "bank", "heading", "theta_cmd", "elevator")
     _BOOLEAN = ("wow", "flaring")
 
-    def __init__(self, w_loop: float, inner, batch: int):
+    def __init__(self, w_loop: float, inner, batch: int, periods: int):
         self.w_loop, self.inner, self.batch = w_loop, inner, batch
-        self._rows: list[np.ndarray] = []
+        #: The rows of every period (periods, len(COLUMNS), N), the first :attr:`n` of them
+        #: written.
+        self.rows = np.empty((periods, len(self.COLUMNS), batch))
+        self.n = 0
         self._model = hasattr(inner, "model_gain")  # IMC and AIMC; a PID has no model
-        self._a: list[np.ndarray] = []
-        self._b: list[np.ndarray] = []
+        if self._model:
+            a, b = inner.model_coefficients()
+            self.a = np.empty((periods, *a.shape))
+            self.b = np.empty((periods, *b.shape))
 
     def sample(self, ac: Aircraft, ap: Autopilot, m: dict, cmd: np.ndarray) -> None:
-        row = np.empty((len(self.COLUMNS), self.batch))
+        row = self.rows[self.n]
         _record_row(ac.X, ac.signals, cmd, ac.wheel_height, ac.airspeed, ac.weight_on_wheels,
                     m["q"], ap.q_cmd, ap.theta_cmd, ap.sink_cmd, ap.flaring, row)
         row[-1] = ac.pitch_gain(self.w_loop)
-        self._rows.append(row)
         if self._model:
-            a, b = self.inner.model_coefficients()
-            self._a.append(a)
-            self._b.append(b)
+            self.a[self.n], self.b[self.n] = self.inner.model_coefficients()
+        self.n += 1
 
     def arrays(self) -> dict:
-        rows = np.array(self._rows).reshape(-1, len(self.COLUMNS), self.batch)
+        rows = self.rows[: self.n]
         out = {k: rows[:, j] for j, k in enumerate(self.COLUMNS)}
         for k in self._BOOLEAN:
             out[k] = out[k] > 0.5
         for k in self._DEGREES:
             out[k] = np.degrees(out[k])
-        if self._model and self._rows:
-            out["model_gain"] = self.inner._model_gain_of(np.array(self._a), np.array(self._b),
+        if self._model and self.n:
+            out["model_gain"] = self.inner._model_gain_of(self.a[: self.n], self.b[: self.n],
                                                           self.w_loop)
         else:
             out["model_gain"] = np.full(rows.shape[::2], np.nan)
         return {k: np.ascontiguousarray(out[k]) for k in RECORDED}
+
+
+def period(ac, ap: Autopilot, watch: _Touchdowns, rec: _Recorder | None, sub: int) -> bool:
+    """One control period of :func:`fly` on the object path: the sensors, the autopilot, ``sub``
+    integration steps, the roll-out watch and the recorder; returns whether every aircraft
+    has stopped."""
+    m = ac.measure()
+    cmd = ap.step(m, ac.weight_on_wheels | watch.touched)
+    watch.pitch_rate_error(ac.X[:, X_Q], ap.q_cmd)
+    for _ in range(sub):
+        watch.step(ac, cmd)
+    watch.ground(ac)
+    if rec is not None:
+        rec.sample(ac, ap, m, cmd)
+    return watch.all_stopped
 
 
 def default_design(model, track: StandardTrack) -> AutopilotDesign:
@@ -477,7 +537,8 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         t_max: float = 160.0, record: bool = True, dt: float = 0.01,
         aimc_options: dict | None = None, sensor_noise: bool = True,
         flare: bool = True, runway: Runway | None = None, faults=None,
-        anti_windup: bool = True, engine: str = "aimc", aircraft=None) -> LandingResult:
+        anti_windup: bool = True, engine: str = "aimc", aircraft=None,
+        compiled: bool = False) -> LandingResult:
     """Fly the standard track to a stop.
 
     Parameters
@@ -533,6 +594,11 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         :meth:`~aimc.jsbsim.JSBSimModel.default_track`: Table 2's heights at 1.3 × its stall
         speed with the steep segment on a 3° glide slope; with one, the design and the track
         are those of the parameter file.
+    compiled : bool, default False
+        Run the control periods in one compiled loop (:mod:`aimc.autoland.compiled`): the same
+        kernels in the same order, so the same landings, without a Python call per period
+        (for campaigns and single recorded landings). Our engine only: with
+        ``engine="jsbsim"`` the object path flies.
     """
     controller = _checks.choice("controller", controller, INNER)
     engine = _checks.choice("engine", engine, ENGINES)
@@ -559,6 +625,7 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         raise ValueError(f"wind must be a NED vector of 3 numbers or one per member, shape "
                          f"({N}, 3); got shape {wind.shape}")
     flare = _checks.boolean("flare", flare)
+    compiled = _checks.boolean("compiled", compiled)
     runway = Runway() if runway is None else runway
     if not isinstance(runway, Runway):
         raise TypeError(f"runway must be a Runway; got {type(runway).__name__}")
@@ -575,19 +642,18 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
                    anti_windup=anti_windup, runway=runway)
     ac.reset(_initial_states(model, wind, track, ap.shift))
     watch = _Touchdowns(N, model.airframe, ap, w_loop=1.0 / design.lam_q, runway=runway)
-    rec = _Recorder(1.0 / design.lam_q, ap.inner, N) if record else None
-    for _ in range(round(t_max / design.dt)):
-        m = ac.measure()
-        cmd = ap.step(m, ac.weight_on_wheels | watch.touched)
-        watch.pitch_rate_error(ac.X[:, X_Q], ap.q_cmd)
-        for _ in range(sub):
-            watch.step(ac, cmd)
-        watch.ground(ac)
-        if rec is not None:
-            rec.sample(ac, ap, m, cmd)
-        if watch.all_stopped:
-            break
-    result = LandingResult(metrics=[watch.result(i) for i in range(N)],
+    periods = round(t_max / design.dt)
+    rec = _Recorder(1.0 / design.lam_q, ap.inner, N, periods) if record else None
+    if compiled and engine == "aimc" and periods > 1:
+        from .compiled import _run_loop  # the loop in one call, from the second period on
+
+        if not period(ac, ap, watch, rec, sub):
+            _run_loop(ac, ap, watch, rec, sub, periods - 1)
+    else:
+        for _ in range(periods):
+            if period(ac, ap, watch, rec, sub):
+                break
+    result = LandingResult(metrics=watch.results(ac.dt),
                            final_state=ac.X.copy(), controller=controller,
                            wind=_as_tuple(wind), glide_path_shift=ap.shift,
                            faults=ac.faults.faults, fault_times=ac.faults.triggered_at.copy(),

@@ -1,9 +1,11 @@
 """One chunk of a campaign: some landings of one cell flown as one batch, the work a Dask worker
 does (:func:`fly_chunk`).
 
-The landings fly through :func:`aimc.autoland.fly`'s batch path, each member with its own seed
-and mean wind (:mod:`aimc.campaigns.seeds`), so a landing's numbers do not depend on the chunk
-it flies in. A worker designs the autopilot once per aircraft and keeps it.
+The landings fly through :func:`aimc.autoland.fly`'s batch path in its compiled loop
+(``compiled=True``, :mod:`aimc.autoland.compiled`; JSBSim's engine flies the object path), each
+member with its own seed and mean wind (:mod:`aimc.campaigns.seeds`), so a landing's numbers do
+not depend on the chunk it flies in. A worker designs the autopilot once per aircraft and keeps
+it.
 """
 
 from __future__ import annotations
@@ -62,7 +64,8 @@ def fly_chunk(spec: CampaignSpec, cell: Cell, landings) -> pa.Table:
     params, design, aircraft = _design(spec, cell.engine)
     result = fly(cell.controller, winds, cell.turbulence, seed=seeds, batch=n, params=params,
                  design=design, record=False, flare=spec.flare,
-                 faults=parse_faults(cell.fault), engine=cell.engine, aircraft=aircraft)
+                 faults=parse_faults(cell.fault), engine=cell.engine, aircraft=aircraft,
+                 compiled=True)
     columns = {"cell": [cell.label] * n, "controller": [cell.controller] * n,
                "wind": [cell.wind_text] * n, "turbulence": [cell.turbulence] * n,
                "fault": [cell.fault] * n, "engine": [cell.engine] * n,

@@ -242,14 +242,18 @@ class Aircraft(Readings):
         self._rk4.step(self.X, C, self.wind.ned, self.wind.gust, self.P, self.dt)
         self.time += self.dt
         if not _finite(self.X):
-            bad = np.argwhere(~np.isfinite(self.X))
-            member, col = int(bad[0, 0]), int(bad[0, 1])
-            raise FloatingPointError(
-                f"aircraft state became non-finite at t = {self.time:.3f} s: batch member "
-                f"{member}, state {STATE_NAMES[col]!r} (members affected: "
-                f"{sorted(set(bad[:, 0].tolist()))[:10]})")
+            self._raise_nonfinite()
         self.faults.check(self.time, self.height, self.P)
         self._observe()
+
+    def _raise_nonfinite(self) -> None:
+        """The FloatingPointError of a state that the step made non-finite."""
+        bad = np.argwhere(~np.isfinite(self.X))
+        member, col = int(bad[0, 0]), int(bad[0, 1])
+        raise FloatingPointError(
+            f"aircraft state became non-finite at t = {self.time:.3f} s: batch member "
+            f"{member}, state {STATE_NAMES[col]!r} (members affected: "
+            f"{sorted(set(bad[:, 0].tolist()))[:10]})")
 
     def _checked_commands(self, commands) -> np.ndarray:
         """``commands`` as the (N, 6) C-contiguous float array :meth:`step` integrates, or the

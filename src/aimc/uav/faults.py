@@ -43,6 +43,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
+from numba import njit
 
 from .. import _checks
 from .params import (
@@ -80,6 +81,80 @@ ICING_FACTORS = {"CLalpha": 0.90, "alpha_stall_deg": 0.78, "CD0": 1.44, "Cmde": 
 #: Range of a trigger time (s) and height (m).
 TIME_RANGE = (0.0, 1.0e5)
 HEIGHT_RANGE = (0.0, 2.0e4)
+# The fault kinds' codes (:attr:`Fault.code`) in the compiled functions below, which change the
+# parameters and the measurements for the object path (:class:`FaultSchedule`) and the compiled
+# landing loop (:mod:`aimc.autoland.compiled`) alike.
+(ELEVATOR, ELEVATOR_RATE, CG, MASS, ICING, ENGINE, BIAS, DROPOUT) = range(8)
+_ICE_CLA, _ICE_ASTALL, _ICE_CD0, _ICE_CMDE = (ICING_FACTORS[k] for k in
+                                              ("CLalpha", "alpha_stall_deg", "CD0", "Cmde"))
+
+
+@njit(cache=True)
+def _apply_fault(code, value, P, k):
+    """The parameter change of a fault of kind ``code`` with ``value`` on row ``k`` of the
+    parameter vectors P (the effects of the module docstring; a sensor fault changes none)."""
+    if code == ELEVATOR:
+        P[k, P_CMDE] *= value
+        P[k, P_CLDE] *= value
+        P[k, P_CDDE] *= value
+    elif code == ELEVATOR_RATE:
+        P[k, P_RATE] *= value
+    elif code == CG:
+        d = value * P[k, P_C]
+        P[k, P_XCG] += d
+        for i in range(4):
+            P[k, P_GEAR + 3 * i] += d
+    elif code == MASS:
+        f = (P[k, P_MASS] + value) / P[k, P_MASS]
+        P[k, P_MASS] *= f
+        for col in (P_IXX, P_IYY, P_IZZ, P_IXZ):
+            P[k, col] *= f
+        for col in range(P_IINV, P_IINV + 9):
+            P[k, col] /= f
+    elif code == ICING:
+        P[k, P_CLA] *= 1.0 + value * (_ICE_CLA - 1.0)
+        P[k, P_ASTALL] *= 1.0 + value * (_ICE_ASTALL - 1.0)
+        P[k, P_CD0] *= 1.0 + value * (_ICE_CD0 - 1.0)
+        P[k, P_CMDE] *= 1.0 + value * (_ICE_CMDE - 1.0)
+    elif code == ENGINE:
+        P[k, P_T0] *= value
+
+
+@njit(cache=True)
+def _trigger_faults(codes, values, times, heights, dt, time, height, triggered_at, P):
+    """Trigger every fault a member meets now for the first time (time ≥ its time less a
+    thousandth of a step ``dt``, or ``height`` (N,) ≤ its height), in the order of the faults:
+    its time into ``triggered_at`` (len(faults), N) and its change into the member's row of P
+    (:func:`_apply_fault`). Returns how many triggered."""
+    n = 0
+    for i in range(codes.shape[0]):
+        for k in range(height.shape[0]):
+            if ((time >= times[i] - 1e-3 * dt) or (height[k] <= heights[i])) and \
+                    math.isnan(triggered_at[i, k]):
+                triggered_at[i, k] = time
+                _apply_fault(codes[i], values[i], P, k)
+                n += 1
+    return n
+
+
+@njit(cache=True)
+def _sensor_fault(col, holds, value, triggered_at, seen, last, time):
+    """One sensor fault on one sample of its signal ``col`` (N,), in place: ``value`` added
+    from the trigger on, or (``holds``) the value of the last sample before the trigger (nan
+    included) held for ``value`` s — a dropout from the first sample on holds that first
+    sample. ``triggered_at``, ``seen`` and ``last`` (N,) are the fault's rows of
+    :class:`FaultSchedule`."""
+    for k in range(col.shape[0]):
+        on = not math.isnan(triggered_at[k])
+        if holds:
+            hold = on and time < triggered_at[k] + value - 1e-9 and seen[k]
+            if hold:
+                col[k] = last[k]
+            else:
+                last[k] = col[k]
+            seen[k] = True
+        elif on:
+            col[k] += value
 
 
 @dataclass(frozen=True)
@@ -120,8 +195,13 @@ class Fault:
                 else f"h={number_text(self.at_height)}")
         return f"{self.kind}={number_text(self.value)}@{when}"
 
+    #: The kind's code in the compiled functions (:func:`_apply_fault`; -1: none).
+    code: ClassVar[int] = -1
+
     def apply(self, P: np.ndarray) -> None:
         """Change the parameter rows P (m, N_PARAMS) in place (sensor faults change none)."""
+        for k in range(P.shape[0]):
+            _apply_fault(self.code, self.value, P, k)
 
 
 def number_text(x: float) -> str:
@@ -144,8 +224,7 @@ class ElevatorEffectiveness(_Factor):
 
     kind: ClassVar[str] = "elevator"
 
-    def apply(self, P):
-        P[:, [P_CMDE, P_CLDE, P_CDDE]] *= self.value
+    code: ClassVar[int] = ELEVATOR
 
 
 @dataclass(frozen=True)
@@ -154,8 +233,7 @@ class ElevatorRate(_Factor):
 
     kind: ClassVar[str] = "elevator-rate"
 
-    def apply(self, P):
-        P[:, P_RATE] *= self.value
+    code: ClassVar[int] = ELEVATOR_RATE
 
 
 @dataclass(frozen=True)
@@ -170,11 +248,7 @@ class CGShift(Fault):
     def _valid(self, x):
         return -0.5 <= x <= 0.5
 
-    def apply(self, P):
-        d = self.value * P[:, P_C]
-        P[:, P_XCG] += d
-        for i in range(4):
-            P[:, P_GEAR + 3 * i] += d
+    code: ClassVar[int] = CG
 
 
 @dataclass(frozen=True)
@@ -186,11 +260,7 @@ class MassChange(Fault):
     kind: ClassVar[str] = "mass"
     allowed: ClassVar[str] = "finite (kg)"
 
-    def apply(self, P):
-        f = (P[:, P_MASS] + self.value) / P[:, P_MASS]
-        P[:, P_MASS] *= f
-        P[:, [P_IXX, P_IYY, P_IZZ, P_IXZ]] *= f[:, None]
-        P[:, P_IINV: P_IINV + 9] /= f[:, None]
+    code: ClassVar[int] = MASS
 
 
 @dataclass(frozen=True)
@@ -204,11 +274,7 @@ class Icing(Fault):
     def _valid(self, x):
         return 0.0 <= x <= 1.0
 
-    def apply(self, P):
-        s = self.value
-        for col, key in ((P_CLA, "CLalpha"), (P_ASTALL, "alpha_stall_deg"), (P_CD0, "CD0"),
-                         (P_CMDE, "Cmde")):
-            P[:, col] *= 1.0 + s * (ICING_FACTORS[key] - 1.0)
+    code: ClassVar[int] = ICING
 
 
 @dataclass(frozen=True)
@@ -221,8 +287,7 @@ class EngineThrust(Fault):
     def _valid(self, x):
         return 0.0 <= x <= 1.0
 
-    def apply(self, P):
-        P[:, P_T0] *= self.value
+    code: ClassVar[int] = ENGINE
 
 
 class SensorFault(Fault):
@@ -231,6 +296,7 @@ class SensorFault(Fault):
     signal: ClassVar[str] = ""
     #: True: the signal holds its last value for ``value`` seconds; False: ``value`` is added.
     holds: ClassVar[bool] = False
+    code: ClassVar[int] = BIAS
 
 
 class _Bias(SensorFault):
@@ -247,6 +313,7 @@ class _Dropout(SensorFault):
 
     allowed: ClassVar[str] = "a duration in (0, 1000] s"
     holds: ClassVar[bool] = True
+    code: ClassVar[int] = DROPOUT
 
     def _valid(self, x):
         return 0.0 < x <= 1000.0
@@ -390,6 +457,10 @@ class FaultSchedule:
                                 for f in self.faults])
         self._heights = np.array([-math.inf if f.at_height is None else f.at_height
                                   for f in self.faults])
+        #: The faults' kinds (:attr:`Fault.code`) and values, as the compiled functions take
+        #: them.
+        self.codes = np.array([f.code for f in self.faults], dtype=np.int64)
+        self.values = np.array([f.value for f in self.faults], dtype=float)
         self.reset()
 
     def reset(self) -> None:
@@ -408,35 +479,18 @@ class FaultSchedule:
     def check(self, time: float, height: np.ndarray, P: np.ndarray) -> None:
         """Trigger every fault whose condition a member meets now for the first time (time
         ≥ at_time less a thousandth of a step, or height ≤ at_height), applying the parameter
-        faults to that member's row of P (N, N_PARAMS)."""
-        if not self.faults:
-            return
-        due = ((time >= self._times[:, None] - 1e-3 * self.dt)
-               | (height[None, :] <= self._heights[:, None])) & np.isnan(self.triggered_at)
-        if not due.any():
-            return
-        for i in np.flatnonzero(due.any(axis=1)):
-            members = np.flatnonzero(due[i])
-            self.triggered_at[i, members] = time
-            rows = P[members]
-            self.faults[i].apply(rows)
-            P[members] = rows
+        faults to that member's row of P (N, N_PARAMS) (:func:`_trigger_faults`)."""
+        if self.faults:
+            _trigger_faults(self.codes, self.values, self._times, self._heights, self.dt,
+                           float(time), np.ascontiguousarray(height, dtype=float),
+                           self.triggered_at, P)
 
     def measure(self, m: dict, time: float) -> None:
         """The sensor faults on one sample ``m`` (the dict of
         :meth:`~aimc.uav.Aircraft.measure`, (N,) arrays), in place: a bias added from the
-        trigger on, a dropout holding the last value before it for its duration."""
+        trigger on, a dropout holding the last value before it for its duration
+        (:func:`_sensor_fault`)."""
         for i, f in enumerate(self.faults):
-            if not isinstance(f, SensorFault):
-                continue
-            on = ~np.isnan(self.triggered_at[i])
-            col = m[f.signal]
-            if f.holds:  # the value of the last sample before the trigger (nan included);
-                # a dropout from the first sample on holds that first sample
-                active = on & (time < self.triggered_at[i] + f.value - 1e-9)
-                hold = active & self._seen[i]
-                col[hold] = self._last[i, hold]
-                self._last[i] = np.where(hold, self._last[i], col)
-                self._seen[i] = True
-            elif on.any():
-                col[on] += f.value
+            if isinstance(f, SensorFault):
+                _sensor_fault(m[f.signal], f.holds, f.value, self.triggered_at[i], self._seen[i],
+                             self._last[i], float(time))

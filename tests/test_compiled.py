@@ -1,0 +1,99 @@
+"""The compiled landing loop (``fly(..., compiled=True)``, :mod:`aimc.autoland.compiled`)
+against the object path it mirrors: the same touchdown metrics, recorded series, fault triggers
+and supervisor counts for the same seeds.
+
+Tolerance: the same kernels run in the same order, but the flight model's RK4 kernel is
+compiled with fast-math licences (reassociation, contraction), and numba's code for it, inlined
+into the loop or loaded from its on-disk cache, may round differently from the object path's
+(measured: metrics within 3e-11 relative, series within 1e-11; bit-identical when both are
+compiled in the same process). A rate-limited elevator's oscillation amplifies such rounding
+(4.7e-8 relative measured), so the cases here keep the elevator's rate limit; 1e-9 relative
+is the bound, and every flag (bounce, runway, stop, wing strike, tip-over) must agree.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from aimc.autoland import design_autopilot, fly
+from aimc.uav.faults import parse_faults
+
+RTOL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def design():
+    return design_autopilot()
+
+
+def _same_landings(a, b):
+    assert len(a.metrics) == len(b.metrics)
+    for ma, mb in zip(a.metrics, b.metrics, strict=True):
+        assert ma.keys() == mb.keys()
+        for k, x in ma.items():
+            y = mb[k]
+            if isinstance(x, bool):
+                assert x == y, k
+            elif math.isnan(x):
+                assert math.isnan(y), k
+            else:
+                assert y == pytest.approx(x, rel=RTOL, abs=1e-9), k
+    np.testing.assert_array_equal(a.fault_times, b.fault_times)
+    assert a.duration == b.duration
+    np.testing.assert_allclose(b.final_state, a.final_state, rtol=RTOL, atol=1e-9)
+
+
+CASES = {
+    "aimc, windward, light": ("aimc", (6.0, 10.0, 0.0), "light", "none", {}),
+    "imc, calm, light": ("imc", (0.0, 0.0, 0.0), "light", "none", {}),
+    "pid, headwind, still": ("pid", (-6.0, -10.0, 0.0), "none", "none", {}),
+    "aimc, weak elevator and sensor faults": (
+        "aimc", (0.0, 0.0, 0.0), "light",
+        "elevator=0.5@h=30+gyro-dropout=1@h=5+altimeter-bias=0.5@t=0", {}),
+    "imc, cg and mass": ("imc", (6.0, 10.0, 0.0), "light", "cg=0.1@t=20+mass=-40@t=20", {}),
+    "aimc without flare, adaptive parts off": (
+        "aimc", (0.0, 0.0, 0.0), "light", "gyro-bias=0.02@h=30",
+        {"flare": False, "aimc_options": {"mrac": False, "adaptive_lambda": False}}),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_the_compiled_loop_flies_the_object_paths_landings(case, design):
+    controller, wind, turbulence, faults, kw = CASES[case]
+    args = dict(seed=3, batch=3, design=design, faults=parse_faults(faults), **kw)
+    a = fly(controller, wind, turbulence, **args)
+    b = fly(controller, wind, turbulence, compiled=True, **args)
+    _same_landings(a, b)
+    assert a.series.keys() == b.series.keys()
+    for k, x in a.series.items():
+        if k == "supervisor":
+            assert b.series[k] == x
+        elif x.dtype == bool:
+            np.testing.assert_array_equal(b.series[k], x, err_msg=k)
+        else:
+            np.testing.assert_allclose(b.series[k], x, rtol=RTOL, atol=1e-9, err_msg=k)
+
+
+def test_an_unrecorded_batch_matches_and_does_not_depend_on_its_batch(design):
+    args = dict(design=design, record=False, faults=parse_faults("elevator=1.8@h=30"))
+    batch = fly("aimc", (0.0, 0.0, 0.0), "light", seed=[11, 12, 13, 14], batch=4,
+                compiled=True, **args)
+    _same_landings(fly("aimc", (0.0, 0.0, 0.0), "light", seed=[11, 12, 13, 14], batch=4,
+                       **args), batch)
+    alone = fly("aimc", (0.0, 0.0, 0.0), "light", seed=[13], batch=1, compiled=True, **args)
+    assert alone.metrics[0] == batch.metrics[2]  # the same compiled code: bit for bit
+
+
+def test_a_run_that_ends_before_every_stop_matches(design):
+    # t_max cuts the run in the air for some and on the ground for others
+    args = dict(seed=5, batch=2, design=design, t_max=79.0)
+    a = fly("aimc", (0.0, 0.0, 0.0), "light", **args)
+    b = fly("aimc", (0.0, 0.0, 0.0), "light", compiled=True, **args)
+    _same_landings(a, b)
+    assert len(b.t) == len(a.t) == round(79.0 / design.dt)
+
+
+def test_compiled_must_be_a_bool():
+    with pytest.raises(TypeError, match="compiled"):
+        fly(compiled="yes", t_max=0.1)
