@@ -4,11 +4,12 @@ and supervisor counts for the same seeds.
 
 Tolerance: the same kernels run in the same order, but the flight model's RK4 kernel is
 compiled with fast-math licences (reassociation, contraction), and numba's code for it, inlined
-into the loop or loaded from its on-disk cache, may round differently from the object path's
-(measured: metrics within 3e-11 relative, series within 1e-11; bit-identical when both are
-compiled in the same process). A rate-limited elevator's oscillation amplifies such rounding
-(4.7e-8 relative measured), so the cases here keep the elevator's rate limit; 1e-9 relative
-is the bound, and every flag (bounce, runway, stop, wing strike, tip-over) must agree.
+into the loop or loaded from its on-disk cache (which another process may have written), may
+round differently from the object path's (measured: metrics within 3e-11 relative, series
+within 1e-11; bit-identical when both are compiled in the same process). A closed loop carries
+such rounding to touchdown and may amplify it: 4.7e-8 relative measured with the elevator's
+rate limit cut to 0.3, whose loop oscillates. The bound here is 1e-6 relative (and 1e-6 in
+absolute terms near zero), every flag (bounce, runway, stop, wing strike, tip-over) equal.
 """
 
 import math
@@ -17,9 +18,10 @@ import numpy as np
 import pytest
 
 from aimc.autoland import design_autopilot, fly
+from aimc.autoland.autopilot import REIDENTIFY
 from aimc.uav.faults import parse_faults
 
-RTOL = 1e-9
+RTOL = 1e-6
 
 
 @pytest.fixture(scope="module")
@@ -38,10 +40,10 @@ def _same_landings(a, b):
             elif math.isnan(x):
                 assert math.isnan(y), k
             else:
-                assert y == pytest.approx(x, rel=RTOL, abs=1e-9), k
+                assert y == pytest.approx(x, rel=RTOL, abs=RTOL), k
     np.testing.assert_array_equal(a.fault_times, b.fault_times)
     assert a.duration == b.duration
-    np.testing.assert_allclose(b.final_state, a.final_state, rtol=RTOL, atol=1e-9)
+    np.testing.assert_allclose(b.final_state, a.final_state, rtol=RTOL, atol=RTOL)
 
 
 CASES = {
@@ -52,6 +54,8 @@ CASES = {
         "aimc", (0.0, 0.0, 0.0), "light",
         "elevator=0.5@h=30+gyro-dropout=1@h=5+altimeter-bias=0.5@t=0", {}),
     "imc, cg and mass": ("imc", (6.0, 10.0, 0.0), "light", "cg=0.1@t=20+mass=-40@t=20", {}),
+    "aimc re-identifying a strong elevator": (
+        "aimc", (0.0, 0.0, 0.0), "light", "elevator=1.8@h=30", {"aimc_options": REIDENTIFY}),
     "aimc without flare, adaptive parts off": (
         "aimc", (0.0, 0.0, 0.0), "light", "gyro-bias=0.02@h=30",
         {"flare": False, "aimc_options": {"mrac": False, "adaptive_lambda": False}}),
@@ -72,7 +76,7 @@ def test_the_compiled_loop_flies_the_object_paths_landings(case, design):
         elif x.dtype == bool:
             np.testing.assert_array_equal(b.series[k], x, err_msg=k)
         else:
-            np.testing.assert_allclose(b.series[k], x, rtol=RTOL, atol=1e-9, err_msg=k)
+            np.testing.assert_allclose(b.series[k], x, rtol=RTOL, atol=RTOL, err_msg=k)
 
 
 def test_an_unrecorded_batch_matches_and_does_not_depend_on_its_batch(design):

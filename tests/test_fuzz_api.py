@@ -49,7 +49,7 @@ from aimc import (
 from aimc.autoland.flare import Flare
 from aimc.autoland.runway import Runway
 from aimc.campaigns.statistics import wilson_interval
-from aimc.controllers import EstimatorOptions, ModelStructure, SupervisorOptions
+from aimc.controllers import ChangeDetector, EstimatorOptions, ModelStructure, SupervisorOptions
 from aimc.controllers.aimc import data_filter
 from aimc.experiments.flare_study import rice_touchdown_sink
 from aimc.experiments.identifiability import least_squares_gain
@@ -168,7 +168,8 @@ CONSTRUCTORS = {
     "AIMC": (AIMC, dict(nominal=NOMINAL, lam=2.0, dt=DT, n=1, batch=2, delay=0.0,
                         forgetting=0.99, prefilter=None, adaptive_lambda=False, mrac=False,
                         limits=None, rate_limit=None, structure=None, estimator=None,
-                        supervisor=None, zero_radius=1.0, ringing_distance=0.5)),
+                        supervisor=None, change=None, zero_radius=1.0,
+                        ringing_distance=0.5)),
     "MRAC": (MRAC, dict(reference_model=(2.0, 2.0), dt=DT, gamma=1.0, sign=1.0,
                         terms=("uc", "y"), bounds=None, theta0=None, batch=None)),
     "EstimatorOptions": (EstimatorOptions, dict(f0=10.0, forgetting_rate=None, trace_min=None,
@@ -177,6 +178,9 @@ CONSTRUCTORS = {
     "SupervisorOptions": (SupervisorOptions, dict(margin=0.0, gain_range=(0.2, 5.0),
                                                   pole_limit=0.999, outlier_limit=None,
                                                   criterion="prediction")),
+    "ChangeDetector": (ChangeDetector, dict(ratio=9.0, short=0.2, long=5.0, holdoff=3.0,
+                                            reset=100.0, amplitude=0.1, period=1.0,
+                                            delay=0.5)),
 }
 
 
@@ -191,7 +195,7 @@ def test_controller_constructors_and_a_first_step(data, which):
 
 @FEW
 @given(data=st.data(), option=st.sampled_from(["adaptive_lambda", "mrac", "estimator",
-                                               "structure"]))
+                                               "structure", "change"]))
 def test_aimc_option_objects_and_dicts(data, option):
     value = data.draw(VALUES, label="value")
     wrapped = {
@@ -199,13 +203,14 @@ def test_aimc_option_objects_and_dicts(data, option):
         "mrac": lambda v: {"gamma": v},
         "estimator": lambda v: EstimatorOptions(f0=v),
         "structure": lambda v: ModelStructure(na=v),
+        "change": lambda v: ChangeDetector(reset=v),
     }[option]
 
     def build():
         return AIMC(NOMINAL, 2.0, DT, **{option: wrapped(value)})
 
     names = {option, {"adaptive_lambda": "lam_max", "mrac": "gamma", "estimator": "f0",
-                      "structure": "structure.na"}[option]}
+                      "structure": "structure.na", "change": "reset"}[option]}
     outcome(build, names, step_once)
 
 

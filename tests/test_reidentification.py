@@ -174,3 +174,107 @@ def test_criterion_checked():
     with pytest.raises(ValueError, match="criterion"):
         SupervisorOptions(criterion="output-error")
     assert SupervisorOptions().criterion == "prediction"
+
+
+# -- the change detector: covariance resetting and a probing doublet ----------------------------
+
+def _detector_state(cd, n=1, params=4):
+    from aimc.controllers.aimc import _CH_COUNT, _CH_SINCE
+
+    S = np.zeros((n, 4))
+    S[:, _CH_SINCE] = -cd.long
+    S[:, _CH_COUNT] = -1.0
+    cfg = np.array([DT / cd.short, DT / cd.long, cd.ratio, cd.reset, cd.holdoff, DT,
+                    cd.amplitude, cd.delay, cd.period])
+    U = np.tile(np.triu(np.full((params, params), 0.3)), (n, 1, 1))
+    D = np.full((n, params), 0.5)
+    return S, cfg, U, D
+
+
+def test_change_kernel_by_hand():
+    """A steady error, then a jump: the two exponential means by hand, the detection only
+    after long + holdoff and only where armed, the covariance reset to reset·I, the doublet
+    delay later (+amplitude for half its period, −amplitude for the rest), then nothing."""
+    from aimc.controllers import ChangeDetector
+    from aimc.controllers.aimc import change_kernel
+
+    cd = ChangeDetector(ratio=9.0, short=0.2, long=5.0, holdoff=3.0, reset=100.0,
+                        amplitude=0.1, period=1.0, delay=0.5)
+    S, cfg, U, D = _detector_state(cd, n=2)
+    armed = np.array([True, False])
+    probe, counts = np.zeros(2), np.zeros(2, dtype=np.int64)
+    short = long_ = 0.0
+    steps = round(9.0 / DT)  # quiet error for 9 s (> long + holdoff = 8 s), then a jump
+    history, fired = [], None
+    for k in range(steps + 200):
+        e = 0.01 if k < steps else 0.1
+        short += DT / 0.2 * (e * e - short)
+        long_ += DT / 5.0 * (e * e - long_)
+        change_kernel(np.array([e, e]), S, cfg, armed, U, D, probe, counts)
+        assert S[0, 0] == pytest.approx(short, rel=1e-12)
+        assert S[0, 1] == pytest.approx(long_, rel=1e-12)
+        settled = (k + 1) * DT >= cd.long + cd.holdoff  # the first detection's earliest
+        if fired is None and settled and short > 9.0 * long_:
+            fired = k  # the first sample whose short mean exceeds 9 times the long one
+        history.append(probe[0])
+    assert steps < fired < steps + 5  # the jump, within a few samples
+    assert counts.tolist() == [1, 0]  # once (the holdoff), only where armed
+    np.testing.assert_array_equal(U[0], np.eye(4))
+    np.testing.assert_array_equal(D[0], np.full(4, 100.0))
+    np.testing.assert_array_equal(D[1], np.full(4, 0.5))  # not armed: untouched
+    np.testing.assert_array_equal(U[1], np.triu(np.full((4, 4), 0.3)))
+    p = np.array(history)
+    assert np.all(p[: fired + 1] == 0.0)
+    delay, half = round(0.5 / DT), round(0.5 / DT)
+    start = fired + delay  # the sample delay after the detection
+    assert np.all(p[fired + 1: start] == 0.0)
+    assert np.all(p[start: start + half] == 0.1)
+    assert np.all(p[start + half: start + 2 * half] == -0.1)
+    assert np.all(p[start + 2 * half:] == 0.0)
+
+
+def test_no_change_before_long_plus_holdoff():
+    """A jump 2 s after the start (the means not yet settled) is not a detection."""
+    from aimc.controllers import ChangeDetector
+    from aimc.controllers.aimc import change_kernel
+
+    cd = ChangeDetector()
+    S, cfg, U, D = _detector_state(cd)
+    probe, counts = np.zeros(1), np.zeros(1, dtype=np.int64)
+    for k in range(round(7.9 / DT)):
+        e = 0.01 if k < round(2.0 / DT) else 1.0
+        change_kernel(np.array([e]), S, cfg, np.ones(1, bool), U, D, probe, counts)
+    assert counts[0] == 0
+
+
+def test_change_detector_options_checked():
+    from aimc.controllers import ChangeDetector
+
+    for kwargs, name in (({"ratio": 1.0}, "ratio"), ({"short": 0.0}, "short"),
+                         ({"short": 5.0, "long": 5.0}, "short"), ({"holdoff": -1.0}, "holdoff"),
+                         ({"reset": 0.0}, "reset"), ({"amplitude": -0.1}, "amplitude"),
+                         ({"period": 0.0}, "period"), ({"delay": float("nan")}, "delay")):
+        with pytest.raises(ValueError, match=name):
+            ChangeDetector(**kwargs)
+    with pytest.raises(TypeError, match="change must be a ChangeDetector"):
+        AIMC(control.tf([1.0], [1.0, 1.0]), 1.0, 0.1, change={"ratio": 9.0})
+
+
+@pytest.mark.parametrize("fault", ["elevator=0.5@h=30", "elevator=1.8@h=30"])
+def test_reidentify_preset_follows_an_elevator_fault_in_still_air(fault):
+    """The issue's bound on a short flight: with REIDENTIFY the model's gain at 1/λ0 is within
+    15 % of the aircraft's (pitch_rate_gain, the short period's derivatives) from 5 s after the
+    fault to touchdown, the detector firing once, at the fault; without a fault it never fires."""
+    from aimc.autoland import design_autopilot, fly
+    from aimc.autoland.autopilot import REIDENTIFY
+    from aimc.experiments.fault_study import _gains
+    from aimc.uav.faults import parse_faults
+
+    design = design_autopilot()
+    res = fly("aimc", seed=1, batch=3, design=design, faults=parse_faults(fault),
+              aimc_options=REIDENTIFY, compiled=True)
+    worst = [_gains(res, i, 1.0 / design.lam_q)["worst error"] for i in range(3)]
+    assert max(worst) <= 0.15, worst
+    assert res.series["supervisor"]["changes_detected"] == [1, 1, 1]
+    calm = fly("aimc", seed=1, batch=3, design=design, aimc_options=REIDENTIFY, compiled=True)
+    assert calm.series["supervisor"]["changes_detected"] == [0, 0, 0]

@@ -64,7 +64,15 @@ import numpy as np
 from numba import njit, vectorize
 
 from .. import _checks
-from ..controllers import AIMC, IMC, PID, EstimatorOptions, SupervisorOptions
+from ..controllers import (
+    AIMC,
+    IMC,
+    PID,
+    ChangeDetector,
+    EstimatorOptions,
+    ModelStructure,
+    SupervisorOptions,
+)
 from ..controllers.pid import pid_applied, pid_sample
 from ..design.pid_rules import PIDGains
 from ..uav.dynamics import (
@@ -105,6 +113,19 @@ MISMATCH_LIMIT = 1.5
 LOOSE_PRIOR = {"estimator": EstimatorOptions(f0=1e3, trace_max=1e5),
                "supervisor": SupervisorOptions(criterion="simulation", margin=0.1,
                                                outlier_limit=4.0)}
+#: Above this height (m, the centre of gravity's, measured), in the air and before the flare,
+#: AIMC's change detector may fire (:attr:`~aimc.AIMC.armed`): a probing doublet near the
+#: runway would move the touchdown, and the flare's own manoeuvre is no change of the aircraft.
+REIDENTIFY_ABOVE = 10.0
+#: AIMC that re-identifies an in-flight change (opt-in: ``aimc_options=REIDENTIFY``,
+#: docs/faults.md): the internal model's structure with the elevator's lag, ARX(3, 4, 1) (the
+#: nominal embedded in it, so the first design is the same), trace F ≤ 700 (F0 = 10 I), and a
+#: change detector that resets F to 100 I and probes with a doublet of 6°/s for 1 s on the
+#: pitch-rate command, 0.5 s after it fires (above :data:`REIDENTIFY_ABOVE`, before the flare).
+REIDENTIFY = {"structure": ModelStructure(3, 4, 1),
+              "estimator": EstimatorOptions(f0=10.0, trace_max=700.0),
+              "change": ChangeDetector(reset=100.0, amplitude=math.radians(6.0), period=1.0,
+                                       delay=0.5)}
 Q_MAX = math.radians(20.0)  # pitch-rate command limit (rad/s)
 THETA_LIMITS = (math.radians(-10.0), math.radians(12.0))
 #: In the flare the pitch command stays between the nose-wheel-first attitude and the
@@ -157,6 +178,14 @@ GROUND_ROLL_TI_FACTOR = 4.0  # the ground roll loop's integral time, × 1/ωn of
 #: Where on the shallow segment its pitch feed-forward is trimmed, as a fraction of the
 #: segment's height (10 m on Table 2's track). The air's density changes by 0.15 % over the
 #: segment, which moves the trim pitch by well under 0.01°: any height on it would do.
+
+
+@njit(cache=True)
+def arm_detector(armed, on_ground, flaring, height, above):
+    """Which members' change detector may fire (:data:`REIDENTIFY_ABOVE`): in the air, not
+    flaring, the measured height above ``above``."""
+    for m in range(armed.shape[0]):
+        armed[m] = not on_ground[m] and not flaring[m] and height[m] > above
 
 
 @njit(cache=True)
@@ -449,7 +478,9 @@ class Autopilot:
         Extra options for :class:`~aimc.AIMC` (default: adaptive λ and MRAC compensation on,
         as in the paper, forgetting 0.995, the estimator's data band-passed to 1–25 rad/s, and
         :data:`LOOSE_PRIOR` where the design's ``model_mismatch`` is beyond
-        :data:`MISMATCH_LIMIT`); they override the defaults key by key.
+        :data:`MISMATCH_LIMIT`); they override the defaults key by key. :data:`REIDENTIFY`
+        re-identifies an in-flight change of the elevator (a change detector, armed by the
+        autopilot above :data:`REIDENTIFY_ABOVE` before the flare, and a probing doublet).
     batch : int, default 1
         Number of aircraft: measurements and commands have a leading axis of this length.
     flare : bool, default False
@@ -532,6 +563,7 @@ class Autopilot:
                               **opts)
         else:
             self.inner = PID(design.inner_pid, dt, batch=N, limits=u_limits)
+        self._detects = getattr(self.inner, "change", None) is not None
         # The derivative terms of the pitch and height loops act on measured rates (the gyro's q
         # for dθ/dt, the vertical velocity for dh/dt) instead of differentiating noisy angles
         # and heights: the PIDs run as PI and the rate terms are added here.
@@ -667,6 +699,9 @@ class Autopilot:
             self._lon, self._track, self._state, self.flaring, self.on_ground,
             np.ascontiguousarray(wow), m["north"], m["height"], m["agl"], m["theta"], m["phi"],
             m["vd"], m["ground_speed"], m["airspeed"], m["q"], m["r"], decay, longitudinal)
+        if self._detects:
+            arm_detector(self.inner.armed, self.on_ground, self.flaring, m["height"],
+                         REIDENTIFY_ABOVE)
         u = self.inner.advance(self.q_cmd, m["q"])
         lateral = (self.cross.arrays, self.course.arrays, self.roll.arrays,
                    self.roll_ground.arrays)

@@ -11,7 +11,8 @@ run in the same order inside one compiled loop (:func:`_run`) over the control p
 * the autopilot's two kernels and, between them, the pitch-rate controller: IMC
   (:func:`aimc.controllers.imc.imc_kernel`), the PID
   (:func:`aimc.controllers.pid._pid_kernel`) or AIMC's six steps (regressor, U-D RLS update,
-  supervisor, redesign, IMC, the adaptive λ of eq. 17, the MRAC compensation);
+  supervisor, redesign, IMC, the adaptive λ of eq. 17, the MRAC compensation; with its change
+  detector, the detection armed by the autopilot and the probe);
 * each integration step: the Dryden gusts, RK4 (:func:`aimc.uav.dynamics.integrate`), the
   fault triggers (:func:`aimc.uav.faults._trigger_faults`), the air data and ground contact,
   the first contacts kept for the touchdown metrics;
@@ -40,7 +41,7 @@ from numba import njit
 
 from ..adaptation.filter_law import law_kernel
 from ..adaptation.rls import REFUSED, _flag_nonfinite, _ud_update
-from ..controllers.aimc import _compensate, regressor_kernel, supervise_kernel
+from ..controllers.aimc import _compensate, change_kernel, regressor_kernel, supervise_kernel
 from ..controllers.imc import imc_kernel
 from ..controllers.mrac import mrac_kernel
 from ..controllers.pid import _pid_kernel
@@ -80,7 +81,7 @@ from ..uav.sensors import (
     true_signals,
 )
 from ..uav.wind import dryden_kernel
-from .autopilot import _commands, _longitudinal
+from .autopilot import REIDENTIFY_ABOVE, _commands, _longitudinal, arm_detector
 from .landing import _after_step, _pitch_rate_error, _record_row, _rollout
 
 # the serial builds, which the loop calls
@@ -97,6 +98,7 @@ _supervise_s = supervise_kernel.serial
 _design_s = design_kernel.serial
 _law_s = law_kernel.serial
 _mrac_s = mrac_kernel.serial
+_change_s = change_kernel.serial
 
 # the loop's counters (``ints``) and clock (``flts``), read from the objects and written back
 (_I_SENSOR_STEP, _I_WIND_STEP, _I_WIND_CALLS, _I_OBSERVED, _I_ALL_TOUCHED, _I_ANY_TOUCHED,
@@ -119,7 +121,7 @@ def _finite2(a) -> bool:
 
 
 @njit(cache=True)
-def _inner(kind, r, y, imc, pid, est, sup, des, law, mrac, sc, ints):
+def _inner(kind, r, y, imc, pid, est, sup, des, law, mrac, chg, sc, ints):
     """One sample of the pitch-rate controller (:meth:`IMC.advance`, :meth:`PID.advance`,
     :meth:`AIMC.advance`); returns its output array."""
     (a, b, q_num, q_den, ym_hist, u_hist, v_hist, uq_hist, u, ym, dh) = imc
@@ -148,6 +150,13 @@ def _inner(kind, r, y, imc, pid, est, sup, des, law, mrac, sc, ints):
             if bad[k]:
                 skipped[k] += 1
     ints[_I_RLS_UPDATES] += 1
+    # a change of the plant: reset F, probe the reference
+    S_chg, cfg_chg, armed, probe, changes, r_probed = chg
+    if sc[27] > 0.0:
+        _change_s(err, S_chg, cfg_chg, armed, U, D, probe, changes)
+        for k in range(r.shape[0]):
+            r_probed[k] = r[k] + probe[k]
+        r = r_probed
     # 2. supervisor, 3. redesign
     J, Xs, status, counts = sup
     _supervise_s(theta, err, phi, y_data, J, sc[7], sc[8], int(sc[9]), sc[10], sc[11], sc[12],
@@ -177,7 +186,7 @@ def _inner(kind, r, y, imc, pid, est, sup, des, law, mrac, sc, ints):
 
 @njit(cache=True)
 def _run(periods, sub, h, kind, ac, wind, sensors, faults, ap, lon_pids, lat_pids, imc, pid,
-         est, sup, des, law, mrac, sc, watch, rec, w_loop, ints, flts):
+         est, sup, des, law, mrac, chg, sc, watch, rec, w_loop, ints, flts):
     """The control periods of :func:`~aimc.autoland.fly` from the second on (the module
     docstring); returns :data:`DONE` or where it stopped with an error."""
     X, P, obs, true, K, height, airspeed = ac
@@ -224,7 +233,9 @@ def _run(periods, sub, h, kind, ac, wind, sensors, faults, ap, lon_pids, lat_pid
             lon, track, st, flaring, on_ground, wow_or, rows[S_NORTH], rows[S_HEIGHT],
             rows[S_AGL], rows[S_THETA], rows[S_PHI], rows[S_VD], rows[S_GROUND_SPEED],
             rows[S_AIRSPEED], rows[S_Q], rows[S_R], decay, lon_pids)
-        u = _inner(kind, q_cmd, rows[S_Q], imc, pid, est, sup, des, law, mrac, sc, ints)
+        if sc[27] > 0.0:
+            arm_detector(chg[2], on_ground, flaring, rows[S_HEIGHT], REIDENTIFY_ABOVE)
+        u = _inner(kind, q_cmd, rows[S_Q], imc, pid, est, sup, des, law, mrac, chg, sc, ints)
         for i in range(N):
             course[i] = math.atan2(rows[S_VE, i], rows[S_VN, i])
         _commands(cmdc, st, on_ground, u, rows[S_THETA], rows[S_VD], rows[S_Q], course,
@@ -331,12 +342,12 @@ def _zeros(*shape, dtype=float) -> np.ndarray:
 
 
 def _controller(inner, n: int) -> tuple:
-    """(kind, the imc, pid, est, sup, des, law and mrac tuples, the scalars) of the
+    """(kind, the imc, pid, est, sup, des, law, mrac and chg tuples, the scalars) of the
     pitch-rate controller ``inner`` of ``n`` members; the parts it does not have are empty
     arrays of the types the loop takes."""
     from ..controllers import AIMC, IMC
 
-    sc = np.zeros(27)
+    sc = np.zeros(28)
     imc = (_zeros(n, 1), _zeros(n, 1), _zeros(n, 1), _zeros(n, 1), _zeros(n, 1), _zeros(n, 1),
            _zeros(n, 1), _zeros(n, 1), _zeros(n), _zeros(n), _zeros(n))
     pid = (_zeros(n, 8), _zeros(12), _zeros(n))
@@ -350,6 +361,8 @@ def _controller(inner, n: int) -> tuple:
     law = (_zeros(n, 7), _zeros(9), _zeros(n), _zeros(n))
     mrac = (_zeros(n, 3), _zeros(1), _zeros(1), _zeros(n, 1), _zeros(n, 1), _zeros(3),
             _zeros(3), _zeros(3, dtype=np.bool_), _zeros(n), _zeros(n), _zeros(n))
+    chg = (_zeros(n, 4), _zeros(9), _zeros(n, dtype=np.bool_), _zeros(n),
+           _zeros(n, dtype=np.int64), _zeros(n))
     if isinstance(inner, IMC):
         imc = (inner._a, inner._b, inner._q_num, inner._q_den, inner._ym_hist, inner._u_hist,
                inner._v_hist, inner._uq_hist, inner._u, inner._ym, inner._dh)
@@ -386,12 +399,16 @@ def _controller(inner, n: int) -> tuple:
             mrac = (m.theta, m.num, m.den, m._uc_hist, m._ym_hist, m._lower, m._upper,
                     m._use, m._u, m._ym, m._e)
             sc[24], sc[25] = 1.0, m.gamma * m.dt * m.sign
+        if inner.change is not None:
+            chg = (inner._chg, inner._chg_cfg, inner.armed, inner._probe, inner._changes,
+                   inner._r_probed)
+            sc[27] = 1.0
     elif isinstance(inner, IMC):
         kind = _IMC
     else:
         kind = _PID
         pid = (inner._S, inner._prm, inner._u)
-    return kind, imc, pid, est, sup, des, law, mrac, sc
+    return kind, imc, pid, est, sup, des, law, mrac, chg, sc
 
 
 def _run_loop(ac, ap, watch, rec, sub: int, periods: int) -> None:
@@ -405,7 +422,7 @@ def _run_loop(ac, ap, watch, rec, sub: int, periods: int) -> None:
     if w.shear:
         raise ValueError("the compiled loop flies without wind shear")
     s, f = ac.sensors, ac.faults
-    kind, imc, pid, est, sup, des, law, mrac, sc = _controller(ap.inner, N)
+    kind, imc, pid, est, sup, des, law, mrac, chg, sc = _controller(ap.inner, N)
     sensor_col = np.array([SIGNALS.index(x.signal) if isinstance(x, SensorFault) else -1
                            for x in f.faults], dtype=np.int64)
     holds = np.array([isinstance(x, SensorFault) and x.holds for x in f.faults],
@@ -440,7 +457,7 @@ def _run_loop(ac, ap, watch, rec, sub: int, periods: int) -> None:
          ap.sink_cmd, np.array([float(time_law), ap.dt, fl.time_constant if fl else 1.0])),
         (ap.height.arrays, ap.pitch.arrays, ap.sink.arrays, ap.speed.arrays),
         (ap.cross.arrays, ap.course.arrays, ap.roll.arrays, ap.roll_ground.arrays),
-        imc, pid, est, sup, des, law, mrac, sc,
+        imc, pid, est, sup, des, law, mrac, chg, sc,
         (watch.touched, watch.max_lift, watch.stopped_at, watch.q_sq, watch.n_air, watch._new,
          watch._stop, _zeros(N, 17), _zeros(N), _zeros(N, 4, 3), watch.tips, watch.tip_angle,
          watch.X_stop, watch.points_stop, watch.max_offset, watch.wing_strike, watch.tipped,

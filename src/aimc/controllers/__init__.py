@@ -8,10 +8,10 @@ actually applied after the actuator, so the model (and the PID's anti-windup) fo
 input. ``log`` holds the signals of the last step, ``summary()`` run totals.
 """
 
-from .aimc import AIMC, EstimatorOptions, ModelStructure, SupervisorOptions
+from .aimc import AIMC, ChangeDetector, EstimatorOptions, ModelStructure, SupervisorOptions
 from .imc import IMC
 from .mrac import MRAC
 from .pid import PID
 
-__all__ = ["AIMC", "IMC", "MRAC", "PID", "EstimatorOptions", "ModelStructure",
-           "SupervisorOptions"]
+__all__ = ["AIMC", "IMC", "MRAC", "PID", "ChangeDetector", "EstimatorOptions",
+           "ModelStructure", "SupervisorOptions"]

@@ -42,7 +42,16 @@ The supervisor accepts θ̂ only when
   ω = 1/λ, lies within ``gain_range`` times the nominal model's (a zero near z = 1, or an
   estimate whose high-frequency gain has collapsed, fails here) — ``gain``.
 
-Otherwise the status is ``updated``. A sample the estimator cannot use — finite data whose
+Otherwise the status is ``updated``.
+
+With a :class:`ChangeDetector` (``change=``, off by default) the controller also watches for a
+change of the plant: when the short-term mean square of the estimator's a-priori error (step 1)
+jumps above ``ratio`` times its long-term one, while the member is ``armed`` (the attribute, an
+(N,) bool array its user sets every sample), the estimator's covariance is reset to
+``reset``·I — the textbook remedy for an estimator whose memory holds the old plant — and,
+``delay`` later, a doublet of ``amplitude`` is added to the reference for ``period`` (steps 4–6
+see it): the excitation that tells the estimator what the new plant is while the loop still
+tracks well. A sample the estimator cannot use — finite data whose
 update would overflow its state (signals far from order one, see docs/adaptation.md), or
 non-finite filtered data — is not an error in flight: the estimator keeps that member's
 estimate (its ``on_nonfinite="skip"`` mode, counted in ``rls.skipped``), the model in use stays,
@@ -325,6 +334,86 @@ class SupervisorOptions:
         object.__setattr__(self, "gain_range", (lo, hi))
 
 
+@dataclass(frozen=True)
+class ChangeDetector:
+    """Re-identification after a change of the plant (module docstring).
+
+    ratio : the short-term mean square of the a-priori error over the long-term one above
+        which a change is detected, > 1
+    short, long : the two means' time constants (s), 0 < short < long (exponential averages)
+    holdoff : the shortest time (s) between two detections, ≥ 0; the first comes at least
+        ``long`` + ``holdoff`` after the start
+    reset : the covariance after a detection, F = reset·I (> 0; the estimator's ``trace_max``
+        must allow its trace, or it is rescaled to it)
+    amplitude : the probing doublet's amplitude in the reference's units (≥ 0; 0: none)
+    period : the doublet's length (s), > 0: +amplitude for half of it, −amplitude for the rest
+    delay : from the detection to the doublet (s), ≥ 0
+    """
+
+    ratio: float = 9.0
+    short: float = 0.2
+    long: float = 5.0
+    holdoff: float = 3.0
+    reset: float = 100.0
+    amplitude: float = 0.0
+    period: float = 1.0
+    delay: float = 0.5
+
+    def __post_init__(self):
+        _checks.in_range("ratio", self.ratio, 1.0, math.inf, low_open=True, high_open=True)
+        _checks.positive("short", self.short)
+        _checks.positive("long", self.long)
+        if not self.short < self.long:
+            raise ValueError(f"short must be < long (the two means' time constants, s); got "
+                             f"short={self.short:g}, long={self.long:g}")
+        _checks.nonnegative("holdoff", self.holdoff)
+        _checks.positive("reset", self.reset)
+        _checks.nonnegative("amplitude", self.amplitude)
+        _checks.positive("period", self.period)
+        _checks.nonnegative("delay", self.delay)
+
+
+# The change detector's per-member state (AIMC._chg): the short and long mean squares, the time
+# since the last detection (s) and the samples since it (−1: none).
+_CH_SHORT, _CH_LONG, _CH_SINCE, _CH_COUNT = range(4)
+
+
+@kernel
+def change_kernel(err, S, cfg, armed, U, D, probe, counts):
+    """The change detector of every member (module docstring) after the estimator's update:
+    the two mean squares of the a-priori error ``err``, a detection where armed (the covariance
+    U-D factors reset to ``cfg[3]``·I, counted in ``counts``) and this sample's probe into
+    ``probe``. ``cfg`` = [dt/short, dt/long, ratio, reset, holdoff, dt, amplitude, delay,
+    period]."""
+    a_s, a_l, ratio, reset, holdoff, dt = cfg[0], cfg[1], cfg[2], cfg[3], cfg[4], cfg[5]
+    amp, delay, period = cfg[6], cfg[7], cfg[8]
+    n = U.shape[1]
+    for m in prange(err.shape[0]):
+        e = err[m]
+        e2 = e * e if math.isfinite(e) else 0.0
+        S[m, _CH_SHORT] += a_s * (e2 - S[m, _CH_SHORT])
+        S[m, _CH_LONG] += a_l * (e2 - S[m, _CH_LONG])
+        S[m, _CH_SINCE] += dt
+        if (armed[m] and S[m, _CH_SINCE] >= holdoff
+                and S[m, _CH_SHORT] > ratio * S[m, _CH_LONG]):
+            S[m, _CH_SINCE] = 0.0
+            S[m, _CH_COUNT] = 0.0
+            for i in range(n):
+                for j in range(n):
+                    U[m, i, j] = 1.0 if i == j else 0.0
+                D[m, i] = reset
+            counts[m] += 1
+        p = 0.0
+        if S[m, _CH_COUNT] >= 0.0:
+            s = S[m, _CH_COUNT] * dt - delay
+            if 0.0 <= s < period:
+                p = amp if s < 0.5 * period else -amp
+            elif s >= period:
+                S[m, _CH_COUNT] = -2.0  # the doublet is over
+            S[m, _CH_COUNT] += 1.0
+        probe[m] = p
+
+
 def _prefilter_poles(prefilter, dt: float) -> tuple[tuple | None, float, float | None]:
     """(corners, high-pass pole, low-pass pole or None) of the estimator's data filter."""
     if prefilter is None:
@@ -419,6 +508,10 @@ class AIMC(IMC):
         f0 (default 10) and the estimator's robustness options.
     supervisor : SupervisorOptions, optional
         margin, gain_range and pole_limit of the acceptance rule.
+    change : ChangeDetector, optional
+        Reset the covariance and probe the plant when the prediction error jumps (module
+        docstring; default off). The attribute ``armed`` ((N,) bool, all True at reset) says
+        which members may detect a change at the next sample.
     zero_radius, ringing_distance : float
         Which zeros of the model are inverted (:func:`aimc.design_imc_discrete`).
     """
@@ -429,12 +522,15 @@ class AIMC(IMC):
                  structure: ModelStructure | None = None,
                  estimator: EstimatorOptions | None = None,
                  supervisor: SupervisorOptions | None = None,
+                 change: ChangeDetector | None = None,
                  zero_radius: float = 1.0, ringing_distance: float = 0.5):
         # the options of the adaptive part are checked before anything is designed
         self.forgetting = _checks.in_range("forgetting", forgetting, 0.0, 1.0, low_open=True)
         _options_type("structure", structure, ModelStructure)
         _options_type("estimator", estimator, EstimatorOptions)
         _options_type("supervisor", supervisor, SupervisorOptions)
+        _options_type("change", change, ChangeDetector)
+        self.change = change
         self._law_options = _switch_options("adaptive_lambda", adaptive_lambda, _LAW_OPTIONS)
         self._mrac_options = _switch_options("mrac", mrac, _MRAC_OPTIONS)
         super().__init__(nominal, lam, dt, n, batch=batch, delay=delay, limits=limits,
@@ -514,12 +610,26 @@ class AIMC(IMC):
         self._work = np.empty((N, 2, max(L, m.nb + 1)))  # the design kernel's scratch space
         self._supervise = supervise_kernel.pick(N)
         self._design = design_kernel.pick(N)
+        c = self.change
+        self._chg = np.zeros((N, 4))
+        self._chg[:, _CH_COUNT] = -1.0
+        self.armed = np.ones(N, dtype=np.bool_)
+        self._probe = np.zeros(N)
+        self._r_probed = np.zeros(N)
+        self._changes = np.zeros(N, dtype=np.int64)
+        if c is not None:
+            self._chg[:, _CH_SINCE] = -c.long
+            self._chg_cfg = np.array([self.dt / c.short, self.dt / c.long, c.ratio, c.reset,
+                                      c.holdoff, self.dt, c.amplitude, c.delay, c.period])
+            self._change = change_kernel.pick(N)
         if self.law is not None:
             self.law.reset()
         if self.mrac is not None:
             self.mrac.reset()
         self.log = {"ym": self._ym, "dhat": self._dh, "lam": self._lam,
                     "theta": self.rls.theta_view, "status": self._status}
+        if c is not None:
+            self.log["changes"] = self._changes
 
     def _estimate(self, y) -> np.ndarray:
         """Step 1: φ(k−1) from the measured outputs and applied inputs (filtered if asked,
@@ -536,6 +646,11 @@ class AIMC(IMC):
     def advance(self, r, y):
         """One sample, unchecked (see :class:`~aimc.controllers._base.BatchController`)."""
         y_data = self._estimate(y)
+        if self.change is not None:  # a change of the plant: reset F, probe the reference
+            rls = self.rls
+            self._change(rls.prediction_error_view, self._chg, self._chg_cfg, self.armed,
+                         rls._U, rls._D, self._probe, self._changes)
+            r = np.add(r, self._probe, out=self._r_probed)
         # 2. supervisor, 3. redesign
         sup = self.supervisor
         self._supervise(self.rls.theta_view, self.rls.prediction_error_view, self._phi, y_data,
@@ -562,9 +677,12 @@ class AIMC(IMC):
     def summary(self) -> dict:
         """How often the supervisor accepted the estimate, and why it did not."""
         total = int(self._counts.sum())
-        return {"supervisor": {name: int(c) for name, c in zip(STATUS, self._counts,
-                                                                 strict=True)},
-                "adapted_fraction": float(self._counts[0] / total) if total else 0.0}
+        out = {"supervisor": {name: int(c) for name, c in zip(STATUS, self._counts,
+                                                                strict=True)},
+               "adapted_fraction": float(self._counts[0] / total) if total else 0.0}
+        if self.change is not None:
+            out["changes_detected"] = self._changes.tolist()
+        return out
 
     def current_model(self, member: int = 0) -> ARX:
         """The internal model now in use (for batch member ``member``)."""

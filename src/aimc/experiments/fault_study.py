@@ -23,6 +23,7 @@ from scipy.optimize import brentq
 
 from .. import _checks
 from ..autoland import StandardTrack, design_autopilot, fly
+from ..autoland.autopilot import REIDENTIFY
 from ..autoland.runway import Runway
 from ..campaigns.statistics import wilson_interval
 from ..uav.faults import parse_faults
@@ -35,11 +36,16 @@ DEFAULT_FAULTS = ("elevator=0.5@h=30", "elevator=1.8@h=30", "elevator-rate=0.3@h
                   "cg=0.1@t=20", "mass=-40@t=20", "icing=1@t=0", "engine=0@h=30",
                   "gyro-bias=0.02@h=30", "gyro-dropout=1@h=5", "altimeter-bias=0.5@t=0")
 CONTROLLERS = ("imc", "aimc", "pid")
-#: The cells of a fault: (controller, the autopilot's cascade anti-windup), each controller as
-#: the autopilot flies it by default (the anti-windup on), and AIMC without it beside.
-CELLS = (("imc", True), ("aimc", True), ("pid", True), ("aimc", False))
+#: The cells of a fault: (controller, the autopilot's cascade anti-windup, AIMC re-identifying
+#: with :data:`~aimc.autoland.autopilot.REIDENTIFY`), each controller as the autopilot flies it
+#: by default (the anti-windup on), AIMC without the anti-windup beside, and AIMC with the
+#: re-identification preset.
+CELLS = (("imc", True, False), ("aimc", True, False), ("pid", True, False),
+         ("aimc", False, False), ("aimc", True, True))
 #: The label's suffix of a cell flown without the cascade anti-windup.
 NO_ANTI_WINDUP = " without anti-windup"
+#: The label's suffix of AIMC with the re-identification preset.
+REIDENTIFYING = " re-identifying"
 #: A safe landing touches down at most this fast (m/s).
 SAFE_SINK = 1.5
 #: Landings flown in one batch (recording AIMC's gains costs memory in proportion).
@@ -90,22 +96,27 @@ def _gains(res, member: int, w_loop: float) -> dict:
 
 def run_cell(spec: str, controller: str, n: int = 200, seed: int = 1, *,
              turbulence: str = "light", wind=(0.0, 0.0, 0.0), design=None,
-             anti_windup: bool = True) -> tuple[dict, list]:
+             anti_windup: bool = True, reidentify: bool = False) -> tuple[dict, list]:
     """One cell: ``n`` landings of ``controller`` with the faults of ``spec`` (with the cascade
-    anti-windup unless told not to); returns its row (:func:`summarise`) and the touchdown
-    metrics."""
+    anti-windup unless told not to; ``reidentify``: AIMC with the re-identification preset
+    :data:`~aimc.autoland.autopilot.REIDENTIFY`); returns its row (:func:`summarise`) and the
+    touchdown metrics."""
     n = _checks.integer("n", n, minimum=1)
+    if _checks.boolean("reidentify", reidentify) and controller != "aimc":
+        raise ValueError(f"reidentify is AIMC's preset; got controller={controller!r}")
     design = design or design_autopilot()
     faults = parse_faults(spec)
     metrics, gains = [], []
     for start in range(0, n, CHUNK):
         size = min(CHUNK, n - start)
         res = fly(controller, wind, turbulence, seed=seed + start, batch=size, design=design,
-                  faults=faults, record=controller == "aimc", anti_windup=anti_windup)
+                  faults=faults, record=controller == "aimc", anti_windup=anti_windup,
+                  aimc_options=REIDENTIFY if reidentify else None)
         metrics += res.metrics
         if controller == "aimc":
             gains += [_gains(res, i, 1.0 / design.lam_q) for i in range(size)]
-    label = controller.upper() + ("" if anti_windup else NO_ANTI_WINDUP)
+    label = (controller.upper() + ("" if anti_windup else NO_ANTI_WINDUP)
+             + (REIDENTIFYING if reidentify else ""))
     return summarise(spec, label, metrics, gains), metrics
 
 
@@ -147,9 +158,10 @@ def run(faults=DEFAULT_FAULTS, n: int = 200, seed: int = 1, *, target_n: int = 1
     design = design_autopilot()
     rows = []
     for spec in faults:
-        for ctrl, anti_windup in CELLS:
+        for ctrl, anti_windup, reidentify in CELLS:
             size = target_n if spec == target_fault else n
-            row, _ = run_cell(spec, ctrl, size, seed, design=design, anti_windup=anti_windup)
+            row, _ = run_cell(spec, ctrl, size, seed, design=design, anti_windup=anti_windup,
+                              reidentify=reidentify)
             rows.append(row)
             if progress is not None:
                 progress(f"{spec} {row['controller']}: {row['safe %']:.1f} % safe of {size}")
@@ -177,9 +189,11 @@ def comparisons(rows: list[dict]) -> list[dict]:
         diff = a["safe %"] - i["safe %"]
         p = by.get((spec, "PID"))
         w = by.get((spec, "AIMC" + NO_ANTI_WINDUP))
+        r = by.get((spec, "AIMC" + REIDENTIFYING))
         out.append({"fault": spec, "AIMC safe %": a["safe %"], "IMC safe %": i["safe %"],
                     "PID safe %": p["safe %"] if p else math.nan,
                     "AIMC" + NO_ANTI_WINDUP + " safe %": w["safe %"] if w else math.nan,
+                    "AIMC" + REIDENTIFYING + " safe %": r["safe %"] if r else math.nan,
                     "AIMC − IMC (points)": diff, "combined 95 % (points)": half,
                     "AIMC below IMC beyond it": bool(diff < -half)})
     return out
