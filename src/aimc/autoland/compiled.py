@@ -46,6 +46,7 @@ from ..controllers.imc import imc_kernel
 from ..controllers.mrac import mrac_kernel
 from ..controllers.pid import _pid_kernel
 from ..design.discrete import design_kernel
+from ..uav.aircraft import _finite
 from ..uav.dynamics import (
     O_AIRSPEED,
     O_U_AIR,
@@ -109,15 +110,6 @@ _F_TIME = 0
 DONE, BAD_COMMAND, BAD_STATE = 0, 1, 2
 # the pitch-rate controllers
 _IMC, _AIMC, _PID = 0, 1, 2
-
-
-@njit(cache=True)
-def _finite2(a) -> bool:
-    for i in range(a.shape[0]):
-        for j in range(a.shape[1]):
-            if not math.isfinite(a[i, j]):
-                return False
-    return True
 
 
 @njit(cache=True)
@@ -249,7 +241,7 @@ def _run(periods, sub, h, kind, ac, wind, sensors, faults, ap, lon_pids, lat_pid
                 X_before[:] = X
                 for i in range(N):
                     h_before[i] = obs[i, O_WHEEL_HEIGHT]
-            if not _finite2(commands):
+            if not _finite(commands):
                 return BAD_COMMAND
             for i in range(N):
                 height[i] = -X[i, X_PD]
@@ -260,7 +252,7 @@ def _run(periods, sub, h, kind, ac, wind, sensors, faults, ap, lon_pids, lat_pid
             ints[_I_WIND_CALLS] += 1
             _integrate_s(X, commands, ned, gust, P, h, 4, K)
             flts[_F_TIME] += h
-            if not _finite2(X):
+            if not _finite(X):
                 return BAD_STATE
             if f_codes.shape[0]:
                 for i in range(N):
