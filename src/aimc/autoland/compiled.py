@@ -113,6 +113,26 @@ _IMC, _AIMC, _PID = 0, 1, 2
 
 
 @njit(cache=True)
+def _signals(X, obs, airspeed, true, ints):
+    """The noise-free signals of the current state into ``true``, once a state
+    (:attr:`Aircraft.signals`)."""
+    if ints[_I_OBSERVED] == 0:
+        for i in range(X.shape[0]):
+            airspeed[i] = obs[i, O_AIRSPEED]
+        true_signals(X, airspeed, true)
+        ints[_I_OBSERVED] = 1
+
+
+@njit(cache=True)
+def _gear_points(P, i, out):
+    """Member i's contact points (4, 3) from its parameter vector
+    (:attr:`Aircraft.contact_points`)."""
+    for j in range(4):
+        for c in range(3):
+            out[j, c] = P[i, P_GEAR + 3 * j + c]
+
+
+@njit(cache=True)
 def _inner(kind, r, y, imc, pid, est, sup, des, law, mrac, chg, sc, ints):
     """One sample of the pitch-rate controller (:meth:`IMC.advance`, :meth:`PID.advance`,
     :meth:`AIMC.advance`); returns its output array."""
@@ -201,11 +221,7 @@ def _run(periods, sub, h, kind, ac, wind, sensors, faults, ap, lon_pids, lat_pid
     a_model, b_model = imc[0], imc[1]
     for _ in range(periods):
         # the sensors (Aircraft.measure)
-        if ints[_I_OBSERVED] == 0:
-            for i in range(N):
-                airspeed[i] = obs[i, O_AIRSPEED]
-            true_signals(X, airspeed, true)
-            ints[_I_OBSERVED] = 1
+        _signals(X, obs, airspeed, true, ints)
         _sample_s(true, s_seeds, ints[_I_SENSOR_STEP], noisy, noise, bias, alt_range, rows)
         ints[_I_SENSOR_STEP] += 1
         time = flts[_F_TIME]
@@ -273,9 +289,7 @@ def _run(periods, sub, h, kind, ac, wind, sensors, faults, ap, lon_pids, lat_pid
                     c_h1[i] = obs[i, O_WHEEL_HEIGHT]
                     c_t[i] = flts[_F_TIME]
                     c_gust[i] = gust[i]
-                    for j in range(4):
-                        for c in range(3):
-                            c_points[i, j, c] = P[i, P_GEAR + 3 * j + c]
+                    _gear_points(P, i, c_points[i])
                     c_flare[i] = flare_height[i]
                     if adaptive:
                         c_a[i] = a_model[i]
@@ -286,22 +300,12 @@ def _run(periods, sub, h, kind, ac, wind, sensors, faults, ap, lon_pids, lat_pid
                                 -X[i: i + 1, X_PD], w_loop, gain_scratch[:1])
                         c_gain[i] = gain_scratch[0]
                 ints[_I_ANY_TOUCHED] = 1
-                all_touched = 1
-                for i in range(N):
-                    if not touched[i]:
-                        all_touched = 0
-                ints[_I_ALL_TOUCHED] = all_touched
-        # the roll-out watch (_Touchdowns.ground)
-        if ints[_I_OBSERVED] == 0:
-            for i in range(N):
-                airspeed[i] = obs[i, O_AIRSPEED]
-            true_signals(X, airspeed, true)
-            ints[_I_OBSERVED] = 1
-        for i in range(N):
-            for j in range(4):
-                for c in range(3):
-                    points[i, j, c] = P[i, P_GEAR + 3 * j + c]
+                ints[_I_ALL_TOUCHED] = touched.all()
+        # the roll-out watch (_Touchdowns.ground) and the recorder read the signals
+        _signals(X, obs, airspeed, true, ints)
         if ints[_I_ANY_TOUCHED]:
+            for i in range(N):
+                _gear_points(P, i, points[i])
             ints[_I_N_STOPPED] += _rollout(X, true[:, S_GROUND_SPEED], points, tips, tip_angle,
                                            touched, stopped_at, max_offset, wing_strike,
                                            tipped, stop, X_stop, points_stop)

@@ -341,24 +341,24 @@ class _Touchdowns:
         ac.step(cmd)
         if _after_step(self.touched, ac.weight_on_wheels, ac.wheel_height, self.stopped_at,
                        self.max_lift, self._new):
-            for i in np.flatnonzero(self._new):
-                self._keep_contact(ac, i)
+            self._keep_contacts(ac, self._new)
             self._any_touched, self._all_touched = True, bool(self.touched.all())
 
-    def _keep_contact(self, ac: Aircraft, i: int) -> None:
-        """Keep what aircraft i's touchdown metrics come from (:attr:`contact`)."""
+    def _keep_contacts(self, ac: Aircraft, new: np.ndarray) -> None:
+        """Keep what the touchdown metrics of the aircraft ``new`` (a mask) come from
+        (:attr:`contact`), each of the aircraft's readings taken once for them all."""
         c = self.contact
-        c["X_before"][i], c["X"][i] = self._X_before[i], ac.X[i]
-        c["h_before"][i], c["h"][i] = self._h_before[i], ac.wheel_height[i]
-        c["t"][i] = ac.time
-        c["wind"][i], c["gust"][i] = ac.wind.ned[i], ac.wind.gust[i]
-        c["points"][i] = ac.contact_points[i]
-        c["flare_height"][i] = self.ap.flare_height[i]
+        c["X_before"][new], c["X"][new] = self._X_before[new], ac.X[new]
+        c["h_before"][new], c["h"][new] = self._h_before[new], ac.wheel_height[new]
+        c["t"][new] = ac.time
+        c["wind"][new], c["gust"][new] = ac.wind.ned[new], ac.wind.gust[new]
+        c["points"][new] = ac.contact_points[new]
+        c["flare_height"][new] = self.ap.flare_height[new]
         if self.adaptive:
             a, b = self.ap.inner.model_coefficients()
-            c["a"][i], c["b"][i] = a[i], b[i]
-            c["true_gain"][i] = ac.pitch_gain(self.w_loop)[i]
-            c["lambda"][i] = self.ap.inner.log["lam"][i]
+            c["a"][new], c["b"][new] = a[new], b[new]
+            c["true_gain"][new] = ac.pitch_gain(self.w_loop)[new]
+            c["lambda"][new] = self.ap.inner.log["lam"][new]
 
     def _contact(self, i: int, dt: float) -> dict:
         """Aircraft i's touchdown metrics, interpolated to the instant of contact in the
