@@ -265,7 +265,7 @@ def test_a_chunk_flies_each_landing_as_fly_does_alone():
     seed = int(landing_seeds(9, cell, [0])[0])
     wind = sampled_winds(spec.sample, [seed])[0]
     alone = fly("imc", wind, "light", seed=seed, design=design_autopilot(), record=False,
-                faults=parse_faults("gyro-bias=0.01@t=40"), compiled=True).metrics[0]
+                faults=parse_faults("gyro-bias=0.01@t=40")).metrics[0]
     row = table.slice(1, 1).to_pylist()[0]
     assert row["landing"] == 0 and row["seed"] == seed and row["wind"] == "sampled"
     assert [row["wind_n"], row["wind_e"], row["wind_d"]] == wind.tolist()

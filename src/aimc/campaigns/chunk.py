@@ -1,11 +1,12 @@
 """One chunk of a campaign: some landings of one cell flown as one batch, the work a Dask worker
 does (:func:`fly_chunk`).
 
-The landings fly through :func:`aimc.autoland.fly`'s batch path in its compiled loop
-(``compiled=True``, :mod:`aimc.autoland.compiled`; JSBSim's engine flies the object path), each
-member with its own seed and mean wind (:mod:`aimc.campaigns.seeds`), so a landing's numbers do
-not depend on the chunk it flies in. A worker designs the autopilot once per aircraft and keeps
-it.
+The landings fly through :func:`aimc.autoland.fly`'s batch path, each member with its own seed
+and mean wind (:mod:`aimc.campaigns.seeds`), so a landing's numbers do not depend on the chunk
+it flies in. They fly the object path, not the compiled loop (``compiled=True``): the loop's
+last bits depend on how numba compiled it (freshly in one worker, from its cache in another),
+and a campaign's rows must not depend on the process that flew them. A worker designs the
+autopilot once per aircraft and keeps it.
 """
 
 from __future__ import annotations
@@ -64,8 +65,7 @@ def fly_chunk(spec: CampaignSpec, cell: Cell, landings) -> pa.Table:
     params, design, aircraft = _design(spec, cell.engine)
     result = fly(cell.controller, winds, cell.turbulence, seed=seeds, batch=n, params=params,
                  design=design, record=False, flare=spec.flare,
-                 faults=parse_faults(cell.fault), engine=cell.engine, aircraft=aircraft,
-                 compiled=True)
+                 faults=parse_faults(cell.fault), engine=cell.engine, aircraft=aircraft)
     columns = {"cell": [cell.label] * n, "controller": [cell.controller] * n,
                "wind": [cell.wind_text] * n, "turbulence": [cell.turbulence] * n,
                "fault": [cell.fault] * n, "engine": [cell.engine] * n,
