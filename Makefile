@@ -34,3 +34,4 @@ lint: $(VENV)/.installed-test
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache
+	find src -name "*.nbi" -delete -o -name "*.nbc" -delete  # numba caches

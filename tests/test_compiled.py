@@ -1,15 +1,10 @@
 """The compiled landing loop (``fly(..., compiled=True)``, :mod:`aimc.autoland.compiled`)
-against the object path it mirrors: the same touchdown metrics, recorded series, fault triggers
-and supervisor counts for the same seeds.
+against the object path it mirrors: bit for bit the same touchdown metrics, recorded series,
+fault triggers and supervisor counts for the same seeds.
 
-Tolerance: the same kernels run in the same order, but the flight model's RK4 kernel is
-compiled with fast-math licences (reassociation, contraction), and numba's code for it, inlined
-into the loop or loaded from its on-disk cache (which another process may have written), may
-round differently from the object path's (measured: metrics within 3e-11 relative, series
-within 1e-11; bit-identical when both are compiled in the same process). A closed loop carries
-such rounding to touchdown and may amplify it: 4.7e-8 relative measured with the elevator's
-rate limit cut to 0.3, whose loop oscillates. The bound here is 1e-6 relative (and 1e-6 in
-absolute terms near zero), every flag (bounce, runway, stop, wing strike, tip-over) equal.
+Both paths call the same kernels in the same order, and no kernel takes fast-math licences
+(:mod:`aimc._jit`), so numba's code rounds alike whether a kernel is inlined into the loop,
+called on its own or loaded from the on-disk cache another process wrote: equality is exact.
 """
 
 import math
@@ -20,8 +15,6 @@ import pytest
 from aimc.autoland import design_autopilot, fly
 from aimc.autoland.autopilot import REIDENTIFY
 from aimc.uav.faults import parse_faults
-
-RTOL = 1e-6
 
 
 @pytest.fixture(scope="module")
@@ -35,15 +28,13 @@ def _same_landings(a, b):
         assert ma.keys() == mb.keys()
         for k, x in ma.items():
             y = mb[k]
-            if isinstance(x, bool):
-                assert x == y, k
-            elif math.isnan(x):
-                assert math.isnan(y), k
+            if isinstance(x, float) and math.isnan(x):
+                assert isinstance(y, float) and math.isnan(y), k
             else:
-                assert y == pytest.approx(x, rel=RTOL, abs=RTOL), k
+                assert type(y) is type(x) and y == x, k
     np.testing.assert_array_equal(a.fault_times, b.fault_times)
     assert a.duration == b.duration
-    np.testing.assert_allclose(b.final_state, a.final_state, rtol=RTOL, atol=RTOL)
+    np.testing.assert_array_equal(b.final_state, a.final_state)
 
 
 CASES = {
@@ -73,10 +64,9 @@ def test_the_compiled_loop_flies_the_object_paths_landings(case, design):
     for k, x in a.series.items():
         if k == "supervisor":
             assert b.series[k] == x
-        elif x.dtype == bool:
-            np.testing.assert_array_equal(b.series[k], x, err_msg=k)
         else:
-            np.testing.assert_allclose(b.series[k], x, rtol=RTOL, atol=RTOL, err_msg=k)
+            assert b.series[k].dtype == x.dtype, k
+            np.testing.assert_array_equal(b.series[k], x, err_msg=k)  # NaN equal to NaN
 
 
 def test_an_unrecorded_batch_matches_and_does_not_depend_on_its_batch(design):
@@ -86,7 +76,7 @@ def test_an_unrecorded_batch_matches_and_does_not_depend_on_its_batch(design):
     _same_landings(fly("aimc", (0.0, 0.0, 0.0), "light", seed=[11, 12, 13, 14], batch=4,
                        **args), batch)
     alone = fly("aimc", (0.0, 0.0, 0.0), "light", seed=[13], batch=1, compiled=True, **args)
-    assert alone.metrics[0] == batch.metrics[2]  # the same compiled code: bit for bit
+    assert alone.metrics[0] == batch.metrics[2]  # bit for bit
 
 
 def test_a_run_that_ends_before_every_stop_matches(design):

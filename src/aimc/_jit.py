@@ -4,6 +4,12 @@ Kernels loop over the batch with ``prange``; the serial build treats it as ``ran
 off only for large batches (starting them costs microseconds), so callers pick a build with
 :func:`pick`. Both builds are cached on disk by numba; the parallel one is compiled from a
 renamed copy of the function so that the two cache entries do not collide.
+
+No kernel takes fast-math licences (reassociation, contraction into fused multiply-adds): with
+them LLVM may round a kernel differently when it is inlined into a caller, such as the compiled
+landing loop, than when it is called on its own or loaded from numba's cache, and a landing's
+numbers would depend on the path and the process that flew it. Without them both paths round
+alike, bit for bit; the flight model's RK4 kernel was measured 2–3 % slower for it.
 """
 
 from __future__ import annotations
@@ -23,20 +29,13 @@ def _renamed(fn, name):
     return copy
 
 
-#: Floating-point licences for kernels that ask for them: reassociation, contraction into fused
-#: multiply-adds, reciprocal approximations and fast library functions — but no assumption that
-#: values are finite, so NaN and inf still propagate to the checks that look for them.
-FAST_MATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
-
-
 class Kernel:
     """A batch kernel with ``serial`` and ``parallel`` builds; calling it runs the serial one."""
 
-    def __init__(self, fn, fastmath=False):
+    def __init__(self, fn):
         self.py_func = fn
-        fm = set(FAST_MATH) if fastmath else False
-        self.serial = njit(cache=True, fastmath=fm)(fn)
-        self.parallel = njit(cache=True, parallel=True, fastmath=fm)(
+        self.serial = njit(cache=True)(fn)
+        self.parallel = njit(cache=True, parallel=True)(
             _renamed(fn, fn.__name__ + "_parallel"))
         self.__doc__ = fn.__doc__
 
@@ -48,9 +47,6 @@ class Kernel:
         return self.parallel if batch >= PARALLEL_BATCH else self.serial
 
 
-def kernel(fn=None, *, fastmath: bool = False):
-    """Decorator: compile ``fn`` as a :class:`Kernel` (``@kernel`` or
-    ``@kernel(fastmath=True)``, the latter with the licences of :data:`FAST_MATH`)."""
-    if fn is None:
-        return lambda f: Kernel(f, fastmath)
-    return Kernel(fn, fastmath)
+def kernel(fn):
+    """Decorator: compile ``fn`` as a :class:`Kernel`."""
+    return Kernel(fn)

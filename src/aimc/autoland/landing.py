@@ -596,10 +596,9 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         are those of the parameter file.
     compiled : bool, default False
         Run the control periods in one compiled loop (:mod:`aimc.autoland.compiled`): the same
-        kernels in the same order, so the same landings to rounding (within 1e-6 relative;
-        the last bits depend on how numba compiled the loop, which is why campaigns fly the
-        object path), without a Python call per period. Our engine only: with
-        ``engine="jsbsim"`` the object path flies.
+        kernels in the same order, so the same landings bit for bit, without a Python call per
+        period (campaign chunks fly it). Our engine only: with ``engine="jsbsim"`` the object
+        path flies.
     """
     controller = _checks.choice("controller", controller, INNER)
     engine = _checks.choice("engine", engine, ENGINES)

@@ -3,10 +3,9 @@ does (:func:`fly_chunk`).
 
 The landings fly through :func:`aimc.autoland.fly`'s batch path, each member with its own seed
 and mean wind (:mod:`aimc.campaigns.seeds`), so a landing's numbers do not depend on the chunk
-it flies in. They fly the object path, not the compiled loop (``compiled=True``): the loop's
-last bits depend on how numba compiled it (freshly in one worker, from its cache in another),
-and a campaign's rows must not depend on the process that flew them. A worker designs the
-autopilot once per aircraft and keeps it.
+it flies in. Our engine's chunks fly the compiled loop (``compiled=True``), whose landings are
+bit for bit the object path's in any process (``tests/test_compiled.py``); JSBSim's fly the
+object path. A worker designs the autopilot once per aircraft and keeps it.
 """
 
 from __future__ import annotations
@@ -65,7 +64,8 @@ def fly_chunk(spec: CampaignSpec, cell: Cell, landings) -> pa.Table:
     params, design, aircraft = _design(spec, cell.engine)
     result = fly(cell.controller, winds, cell.turbulence, seed=seeds, batch=n, params=params,
                  design=design, record=False, flare=spec.flare,
-                 faults=parse_faults(cell.fault), engine=cell.engine, aircraft=aircraft)
+                 faults=parse_faults(cell.fault), engine=cell.engine, aircraft=aircraft,
+                 compiled=True)
     columns = {"cell": [cell.label] * n, "controller": [cell.controller] * n,
                "wind": [cell.wind_text] * n, "turbulence": [cell.turbulence] * n,
                "fault": [cell.fault] * n, "engine": [cell.engine] * n,

@@ -424,7 +424,7 @@ def _rk4_update(X, K, k, h):
         X[k, j] /= n
 
 
-@kernel(fastmath=True)
+@kernel
 def integrate(X, C, W, Gust, PP, h, stages, K):
     """The model ẋ = f(x, command, wind, gust) for every aircraft, in one pass per aircraft.
 
