@@ -1,4 +1,7 @@
-"""The 6-DOF aircraft: aimc's batch RK4 against stepping aircraft one by one, and JSBSim."""
+"""The 6-DOF aircraft: aimc's batch RK4 against stepping aircraft one by one, and JSBSim; and
+the RK4 kernel as shipped (IEEE rounding) beside the same kernel compiled with fast-math
+licences, which the project dropped so that its rounding does not depend on how numba compiles
+it (:mod:`aimc._jit`)."""
 
 from __future__ import annotations
 
@@ -7,10 +10,38 @@ import os
 import time
 
 import numpy as np
+from numba import njit
 
 from aimc.uav import Aircraft, Wind, load_params, trim
+from aimc.uav.dynamics import N_STATE, integrate
 
 TITLE = "Aircraft model (RK4, full 6-DOF with wind and moderate turbulence, dt = 0.01 s)"
+#: The licences the RK4 kernel was compiled with before (the baseline row).
+FAST_MATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+KERNEL_BATCH = 2000  # a campaign chunk's size: the serial build
+
+
+def _kernel_rows(params, state, cmd) -> list[dict]:
+    """ns per aircraft-step of the serial RK4 kernel alone, as shipped and with fast-math."""
+    n = KERNEL_BATCH
+    rng = np.random.default_rng(1)
+    X0 = np.tile(state, (n, 1))
+    C = np.tile(cmd, (n, 1))
+    W = np.tile([6.0, 10.0, 0.0], (n, 1))
+    G = rng.normal(0.0, 1.0, (n, 3))
+    P = Aircraft(params, batch=n).P
+    K = np.zeros((n, 5, N_STATE))
+    fast = njit(fastmath=FAST_MATH)(integrate.py_func)
+    cases = {"RK4 kernel alone, batch of 2,000, IEEE (shipped)": integrate.serial,
+             "the same kernel with fast-math licences (baseline, not shipped)": fast}
+    best = dict.fromkeys(cases, math.inf)
+    for _ in range(3):  # alternated, the best of three
+        for name, fn in cases.items():
+            X = X0.copy()
+            best[name] = min(best[name],
+                             _per_step(lambda fn=fn, X=X: fn(X, C, W, G, P, 0.01, 4, K), 200))
+    return [{"case": name, "ns/aircraft-step": t / n * 1e9, "µs/step": t * 1e6}
+            for name, t in best.items()]
 
 
 def _per_step(step, n):
@@ -79,6 +110,7 @@ def run() -> list[dict]:
     if js is not None:
         rows.append({"case": "JSBSim c172x, one aircraft (Dryden severe)",
                      "ns/aircraft-step": js * 1e3, "µs/step": js})
+    rows += _kernel_rows(params, point.state, cmd)
     for r in rows:
         r["threads"] = os.cpu_count() if r["case"].startswith("aimc batch") else 1
     return rows

@@ -1,7 +1,7 @@
 """Campaign throughput: AIMC landings in light turbulence with the flare, in one process as a
 batch on the object path and in the compiled loop, beside the aircraft's RK4 steps alone for the
 same landings (the ceiling), one recorded landing on each path, and the same landings as a
-campaign (the object path, as its chunks fly) through one and two local Dask workers."""
+campaign (the compiled loop, as its chunks fly) through one and two local Dask workers."""
 
 from __future__ import annotations
 
@@ -70,14 +70,14 @@ def run() -> list[dict]:
                      "note": f"{touched} touched down" + (
                          f"; {t_path[False] / t_path[True]:.2f} × the object path"
                          if compiled else "")})
-    t_batch = t_path[False]  # what a campaign's chunks fly (aimc.campaigns.chunk)
+    t_batch = t_path[True]  # what a campaign's chunks fly (aimc.campaigns.chunk)
     for size in (CHUNK, SMALL_CHUNK):
         t0 = time.perf_counter()
         for k in range(0, LANDINGS, size):
             fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds[k: k + size], batch=size,
-                design=design, record=False)
+                design=design, record=False, compiled=True)
         t = time.perf_counter() - t0
-        rows.append({"case": f"in-process, object path, chunks of {size} one after another",
+        rows.append({"case": f"in-process, compiled loop, chunks of {size} one after another",
                      "landings": LANDINGS, "wall (s)": t, "landings/s": LANDINGS / t,
                      "note": f"{LANDINGS // size} batches"})
     steps = round(res.duration / 0.01)
@@ -102,7 +102,7 @@ def run() -> list[dict]:
                      "landings": summary.flown, "wall (s)": summary.seconds,
                      "landings/s": summary.working_rate,
                      "note": (f"{summary.working_rate / (LANDINGS / t_batch):.0%} of the "
-                              f"in-process batch (object path); {summary.rate:.1f}/s with the "
+                              f"in-process batch (compiled loop); {summary.rate:.1f}/s with the "
                               f"cluster's {summary.startup:.1f} s start-up")})
     per_worker = rates[max(WORKERS)] / max(WORKERS)
     rows.append({"case": f"projected: {CLUSTER_WORKERS} workers at the 2-worker rate per worker",

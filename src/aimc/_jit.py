@@ -9,7 +9,8 @@ No kernel takes fast-math licences (reassociation, contraction into fused multip
 them LLVM may round a kernel differently when it is inlined into a caller, such as the compiled
 landing loop, than when it is called on its own or loaded from numba's cache, and a landing's
 numbers would depend on the path and the process that flew it. Without them both paths round
-alike, bit for bit; the flight model's RK4 kernel was measured 2–3 % slower for it.
+alike, bit for bit. The flight model's RK4 kernel alone is 8 % slower for it, a landing
+2–3 % (``make bench``, docs/benchmarks.md).
 """
 
 from __future__ import annotations
