@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aimc._jit import PARALLEL_BATCH
 from aimc.autoland import design_autopilot, fly
 from aimc.autoland.landing import initial_state
 from aimc.autoland.track import StandardTrack
@@ -80,6 +81,19 @@ def run() -> list[dict]:
         rows.append({"case": f"in-process, compiled loop, chunks of {size} one after another",
                      "landings": LANDINGS, "wall (s)": t, "landings/s": LANDINGS / t,
                      "note": f"{LANDINGS // size} batches"})
+    # one larger batch: its kernels take their multi-threaded builds on both cores (the object
+    # path; the compiled loop calls the serial builds)
+    big = 2 * LANDINGS + 96
+    seeds_big = list(range(1, big + 1))
+    fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds_big[:PARALLEL_BATCH], batch=PARALLEL_BATCH,
+        design=design, record=False, t_max=1.0)  # compile the threaded builds
+    t0 = time.perf_counter()
+    fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds_big, batch=big, design=design, record=False)
+    t = time.perf_counter() - t0
+    rows.append({"case": f"in-process batch of {big}, object path, threaded kernels (two cores)",
+                 "landings": big, "wall (s)": t, "landings/s": big / t,
+                 "note": f"seeds 1–{big}; {big / t / (LANDINGS / t_path[True]):.2f} × the "
+                         "compiled batch"})
     steps = round(res.duration / 0.01)
     t_ceiling = _ceiling(LANDINGS, steps, seeds)
     rows.append({"case": "ceiling: the aircraft's RK4 steps alone, same landings", "landings":
