@@ -91,3 +91,35 @@ def test_a_run_that_ends_before_every_stop_matches(design):
 def test_compiled_must_be_a_bool():
     with pytest.raises(TypeError, match="compiled"):
         fly(compiled="yes", t_max=0.1)
+
+
+def test_the_object_paths_exp_and_atan2_are_the_compiled_codes():
+    # numpy's own float64 exp and arctan2 may take SIMD implementations that round differently
+    # from the C library's; the object path calls aimc._jit's ufuncs, which must give the
+    # compiled loop's values and the C library's (Python's math module calls it too)
+    from numba import njit
+
+    from aimc import _jit
+
+    @njit
+    def compiled(x, y):
+        e, a = np.empty_like(x), np.empty_like(x)
+        for i in range(x.size):
+            e[i] = math.exp(x[i])
+            a[i] = math.atan2(y[i], x[i])
+        return e, a
+
+    rng = np.random.default_rng(5)
+    x = np.concatenate([rng.normal(0.0, 3.0, 4000), -rng.exponential(0.02, 1000),
+                        [0.0, -0.0, np.inf, -np.inf, np.nan, 709.0, -745.0]])
+    y = np.concatenate([rng.normal(0.0, 3.0, x.size - 7), [-0.0, 0.0, 1.0, -1.0, 2.0, np.nan, 0.0]])
+    e, a = compiled(x, y)
+    np.testing.assert_array_equal(_jit.exp(x), e)  # NaN equal to NaN
+    np.testing.assert_array_equal(_jit.atan2(y, x), a)
+    finite = slice(0, x.size - 7)
+    assert _jit.exp(x[finite]).tolist() == [math.exp(v) for v in x[finite]]
+    assert _jit.atan2(y[finite], x[finite]).tolist() == [
+        math.atan2(v, u) for u, v in zip(x[finite], y[finite], strict=True)]
+    out = np.zeros(3)
+    _jit.exp(np.array([0.0, 1.0, -1.0]), out=out)  # the in-place form AIMC uses
+    assert out.tolist() == [1.0, math.e, math.exp(-1.0)]

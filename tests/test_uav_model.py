@@ -601,8 +601,7 @@ def test_the_multi_threaded_builds_compile_and_agree_with_the_serial_ones():
     for _ in range(20):
         integrate.serial(serial, C, W, G, P, 0.01, 4, np.zeros((N, 5, N_STATE)))
         integrate.parallel(parallel, C, W, G, P, 0.01, 4, np.zeros((N, 5, N_STATE)))
-    # (fast-math builds: the threaded one may round differently)
-    np.testing.assert_allclose(parallel, serial, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(parallel, serial)  # each member's arithmetic is the same
     obs = [np.zeros((N, 7)), np.zeros((N, 7))]
     observe_kernel.serial(serial, W, G, P, obs[0])
     observe_kernel.parallel(serial, W, G, P, obs[1])

@@ -15,9 +15,10 @@ alike, bit for bit. The flight model's RK4 kernel alone is 8 % slower for it, a 
 
 from __future__ import annotations
 
+import math
 import types
 
-from numba import njit
+from numba import njit, vectorize
 
 #: Batches at least this large use the multi-threaded build.
 PARALLEL_BATCH = 2048
@@ -51,3 +52,22 @@ class Kernel:
 def kernel(fn):
     """Decorator: compile ``fn`` as a :class:`Kernel`."""
     return Kernel(fn)
+
+
+# -- elementwise functions shared by the object path and the compiled loop ---------------------
+# numpy's own float64 exp and arctan2 may dispatch to SIMD implementations (AVX-512 SVML on
+# processors that have it) that round differently from the C library's, which compiled code
+# calls; the object path calls these ufuncs instead, so that both paths round alike on every
+# processor.
+
+
+@vectorize(["float64(float64)"], cache=True)
+def exp(x):
+    """e^x, elementwise, as compiled code computes it."""
+    return math.exp(x)
+
+
+@vectorize(["float64(float64, float64)"], cache=True)
+def atan2(y, x):
+    """The angle of (x, y) in (−π, π], elementwise, as compiled code computes it."""
+    return math.atan2(y, x)

@@ -64,6 +64,7 @@ import numpy as np
 from numba import njit, vectorize
 
 from .. import _checks
+from .._jit import atan2
 from ..controllers import (
     AIMC,
     IMC,
@@ -245,7 +246,7 @@ def _longitudinal(c, track, st, flaring, on_ground, wow, north, height, agl, the
                   ground_speed, airspeed, q, r, decay, pids):
     """The longitudinal loops of :meth:`Autopilot.step` down to the pitch-rate command, for
     every member: the touchdown bookkeeping, the height and speed loops, the flare (with
-    ``decay`` = e^{−t/τ_f} of each member's flare time this period, computed by numpy), the
+    ``decay`` = e^{−t/τ_f} of each member's flare time this period, computed outside), the
     ground's pitch ramp and the pitch loop. ``c`` the constants (``_L_*``), ``track`` the
     track's :attr:`~StandardTrack.height_numbers`, ``st`` the state rows (``_T_FLARE`` …),
     ``pids`` the (state, coefficients) of the height, pitch, sink and speed PIDs. Returns how
@@ -383,8 +384,8 @@ def _commands(c, st, on_ground, u, theta, vd, q, chi, east, phi, psi, r, height,
     """The rest of :meth:`Autopilot.step` once the pitch-rate loop has given u, for every
     member: the cascade anti-windup, elevator, throttle and brake, then the lateral loops and
     the steering on the ground, into the commands ``out`` (N, 6). ``chi`` is the course
-    (numpy's arctan2 of the ground velocity), ``c`` the constants (``_C_*``), ``st`` the state
-    rows, ``longitudinal`` the height, pitch, sink and speed PIDs and ``lateral`` the
+    (:func:`aimc._jit.atan2` of the ground velocity), ``c`` the constants (``_C_*``), ``st``
+    the state rows, ``longitudinal`` the height, pitch, sink and speed PIDs and ``lateral`` the
     cross-track, course, roll and ground roll PIDs, each (state, coefficients)."""
     dt = c[_C_DT]
     N = u.shape[0]
@@ -689,8 +690,8 @@ class Autopilot:
             self._prime(m)
         longitudinal = (self.height.arrays, self.pitch.arrays, self.sink.arrays,
                         self.speed.arrays)
-        # the time law's decay e^{−t/τ_f} at this period's flare time (numpy's exp, which the
-        # kernel cannot reproduce to the last bit): 1 for a flare that starts now
+        # the time law's decay e^{−t/τ_f} at this period's flare time (computed here, not in the
+        # kernel, to keep the kernel's arguments as they are): 1 for a flare that starts now
         if self.flare is not None and self.flare.law == "time" and self._n_flaring:
             decay = self.flare.decay((self.t_flare + self.dt) - self.dt)
         else:
@@ -706,6 +707,6 @@ class Autopilot:
         lateral = (self.cross.arrays, self.course.arrays, self.roll.arrays,
                    self.roll_ground.arrays)
         _commands(self._cmd, self._state, self.on_ground, u, m["theta"], m["vd"], m["q"],
-                  np.arctan2(m["ve"], m["vn"]), m["east"], m["phi"], m["psi"], m["r"],
+                  atan2(m["ve"], m["vn"]), m["east"], m["phi"], m["psi"], m["r"],
                   m["height"], m["airspeed"], longitudinal, lateral, self.commands)
         return self.commands

@@ -103,7 +103,7 @@ import numpy as np
 from numba import vectorize
 from scipy.optimize import brentq
 
-from .. import _checks
+from .. import _checks, _jit
 
 #: The largest sink rate (m/s, in magnitude) that :meth:`Flare.duration` takes.
 MAX_SINK = 340.0
@@ -238,7 +238,7 @@ class Flare:
 
     def decay(self, t):
         """e^{−t/τ_f} at ``t`` s after the flare's start."""
-        return np.exp(-np.asarray(t) / self.time_constant)
+        return _jit.exp(-np.asarray(t, dtype=float) / self.time_constant)
 
     def duration(self, sink0: float) -> float:
         """Time (s) the command takes from h_f(sink0) (a sink rate in m/s, at most

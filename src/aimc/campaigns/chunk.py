@@ -23,9 +23,9 @@ from .seeds import landing_seeds, sampled_winds
 from .spec import CampaignSpec, Cell
 from .store import BOOL_COLUMNS, METRIC_COLUMNS, SCHEMA
 
-#: The largest chunk: larger batches switch to the multi-threaded kernel builds
-#: (:data:`aimc._jit.PARALLEL_BATCH`), whose sums round differently (about 1e-13 relative),
-#: and a landing's numbers would then depend on its chunk's size.
+#: The largest chunk: one batch below the size from which the object path's kernels take their
+#: multi-threaded builds (:data:`aimc._jit.PARALLEL_BATCH`); a worker is single-threaded, so a
+#: larger chunk gains nothing, and a retry repeats a whole chunk.
 MAX_CHUNK = PARALLEL_BATCH - 1
 
 _DESIGNS: dict[str, tuple] = {}  # per worker process: aircraft text hash → (params, design)

@@ -66,7 +66,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numba import njit, prange
 
-from .. import _checks
+from .. import _checks, _jit
 from .._jit import kernel
 from ..adaptation.filter_law import AdaptiveFilterLaw
 from ..adaptation.rls import KEPT, MAX_PARAMS, REFUSED, RecursiveLeastSquares
@@ -667,7 +667,7 @@ class AIMC(IMC):
         # 5. adaptive λ (used by the next design)
         if self.law is not None:
             self._lam[:] = self.law.advance(r, y, self._ym)
-            np.exp(-self.dt / self._lam, out=self._alpha)
+            _jit.exp(-self.dt / self._lam, out=self._alpha)
         # 6. MRAC compensation
         if self.mrac is not None:
             lo, hi = self.limits

@@ -31,6 +31,7 @@ import numpy as np
 from numba import njit
 
 from .. import _checks
+from .._jit import atan2
 from .atmosphere import H_TOP
 from .dynamics import (
     MAX_RATE,
@@ -283,7 +284,7 @@ class Aircraft(Readings):
     @property
     def alpha(self) -> np.ndarray:
         """Angle of attack (rad)."""
-        return np.arctan2(self._obs[:, O_W_AIR], self._obs[:, O_U_AIR])
+        return atan2(self._obs[:, O_W_AIR], self._obs[:, O_U_AIR])
 
     @property
     def beta(self) -> np.ndarray:
