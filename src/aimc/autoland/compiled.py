@@ -22,12 +22,12 @@ run in the same order inside one compiled loop (:func:`_run`) over the control p
 Each equation stays written once: this module only sequences the kernels the objects call, and
 the objects' state is their arrays, which the loop updates in place. What the object path does
 in Python the loop mirrors: the counters (samples, gust updates, the clock), the lazily computed
-signals, the flare's decay e^{−t/τ_f} and AIMC's e^{−dt/λ} (through :func:`aimc._jit.exp` there,
-the compiled exp here: the same function, as the course and the angle of attack take
-:func:`aimc._jit.atan2` there). The first control
-period runs on the object path (it primes the loops); the touchdown metrics are computed from
-the kept contacts by the same code (:meth:`_Touchdowns.results`). ``tests/test_compiled.py``
-holds the two paths to the same touchdown metrics and series, bit for bit.
+signals, the flare's decay e^{−t/τ_f} and AIMC's e^{−dt/λ}, the course and the angle of attack
+(the object path computes these with :func:`aimc._jit.exp` and :func:`aimc._jit.atan2`, compiled
+like this loop's exp and atan2, so that both round alike). The first control period runs on
+the object path (it primes the loops); the touchdown metrics are computed from the kept
+contacts by the same code (:meth:`_Touchdowns.results`). ``tests/test_compiled.py`` holds the
+two paths to the same touchdown metrics and series, bit for bit.
 
 Errors behave as on the object path: a non-finite command or state stops the loop where it
 arose and the object path raises its error there.
