@@ -46,7 +46,7 @@ def test_core_folders_and_unique_module_names():
                    "campaigns", "experiments"):
         assert (root / folder / "__init__.py").is_file(), folder
     flat = sorted(p.stem for p in root.glob("*.py") if p.stem != "__init__")
-    assert flat == ["_checks", "_jit", "cli"]  # the core lives in the folders
+    assert flat == ["_cache", "_checks", "_jit", "cli"]  # the core lives in the folders
     names = [info.name.rsplit(".", 1)[-1]
              for info in pkgutil.walk_packages([str(root)], prefix="aimc.") if not info.ispkg]
     assert not [n for n, c in Counter(names).items() if c > 1]

@@ -6,6 +6,7 @@ a batch simulation engine. The source is Chen et al., "Adaptive Internal Model C
 Parameter Adaptation"; docstrings cite its equation numbers.
 """
 
+from . import _cache  # noqa: F401  (first: drops numba's cache if the sources changed)
 from .adaptation import (
     AdaptiveFilterLaw,
     ARXEstimator,
