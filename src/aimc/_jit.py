@@ -58,16 +58,21 @@ def kernel(fn):
 # numpy's own float64 exp and arctan2 may dispatch to SIMD implementations (AVX-512 SVML on
 # processors that have it) that round differently from the C library's, which compiled code
 # calls; the object path calls these ufuncs instead, so that both paths round alike on every
-# processor.
+# processor. Each is the plain numpy ufunc that numba builds around the compiled function (its
+# ``.ufunc``): called from Python it costs what numpy's own does, a third of numba's wrapper.
 
 
 @vectorize(["float64(float64)"], cache=True)
-def exp(x):
-    """e^x, elementwise, as compiled code computes it."""
+def _exp(x):
     return math.exp(x)
 
 
 @vectorize(["float64(float64, float64)"], cache=True)
-def atan2(y, x):
-    """The angle of (x, y) in (−π, π], elementwise, as compiled code computes it."""
+def _atan2(y, x):
     return math.atan2(y, x)
+
+
+#: e^x, elementwise, as compiled code computes it (a numpy ufunc: ``out=`` and broadcasting).
+exp = _exp.ufunc
+#: The angle of (x, y) in (−π, π], elementwise, as compiled code computes it.
+atan2 = _atan2.ufunc
