@@ -240,6 +240,32 @@ def test_the_altimeter_is_the_last_signal_and_leaves_the_others_draws_alone():
     assert sensors.noise[S_AGL] == 0.02 and sensors.noise[S_HEIGHT] == 0.05
 
 
+def test_a_signal_left_unsampled_changes_no_other_and_keeps_its_row():
+    from aimc.autoland.compiled import AUTOPILOT_SIGNALS
+    from aimc.uav.sensors import ALL_SIGNALS, N_SIGNALS, S_AGL, S_P, SIGNALS, Sensors, _sample
+    from aimc.uav.wind import normal
+
+    assert [SIGNALS[j] for j in np.flatnonzero(~AUTOPILOT_SIGNALS)] == ["p"]
+    sensors = Sensors(PARAMS, seed=3, batch=4)
+    true = np.tile(np.linspace(1.0, 2.0, N_SIGNALS), (4, 1))
+    true[1, S_AGL] = 50.0  # beyond the altimeter's 40 m: nan, and no deviate drawn
+    rows = {}
+    for name, wanted in (("all", ALL_SIGNALS), ("autopilot", AUTOPILOT_SIGNALS)):
+        rows[name] = np.full((N_SIGNALS, 4), -7.0)
+        _sample.serial(true, sensors._seeds, 5, True, sensors.noise, sensors.bias, 40.0, wanted,
+                       rows[name])
+    keep = np.arange(N_SIGNALS) != S_P
+    assert np.array_equal(rows["all"][keep], rows["autopilot"][keep], equal_nan=True)
+    assert np.all(rows["autopilot"][S_P] == -7.0)  # left as it was
+    assert np.isnan(rows["all"][S_AGL]).tolist() == [False, True, False, False]
+    # the others' readings are exactly true + deviate x noise + bias, deviate by its counter
+    k, j = 2, SIGNALS.index("q")
+    d = float(normal(sensors._seeds[k] ^ 0x5EED5, 14 * 5 + j))
+    assert rows["autopilot"][j, k] == true[k, j] + d * sensors.noise[j] + sensors.bias[j]
+    d = float(normal(sensors._seeds[k] ^ 0xA17_0000_0000_0000, 5))
+    assert rows["autopilot"][S_AGL, k] == true[k, S_AGL] + d * sensors.noise[S_AGL]
+
+
 def test_the_altimeter_reads_the_height_with_its_noise_and_bias_within_its_range():
     from aimc.uav.sensors import S_AGL, S_HEIGHT
 
@@ -611,10 +637,11 @@ def test_the_multi_threaded_builds_compile_and_agree_with_the_serial_ones():
     _gain_kernel.serial(P, V, alpha, h, 5.0, gains[0])
     _gain_kernel.parallel(P, V, alpha, h, 5.0, gains[1])
     assert np.array_equal(gains[0], gains[1])
-    from aimc.uav.sensors import N_SIGNALS, Sensors, _sample
+    from aimc.uav.sensors import ALL_SIGNALS, N_SIGNALS, Sensors, _sample
     sensors = Sensors(PARAMS, seed=5, batch=N)
     true = rng.normal(0.0, 30.0, (N, N_SIGNALS))
     rows = [np.zeros((N_SIGNALS, N)), np.zeros((N_SIGNALS, N))]
     for build, out in zip((_sample.serial, _sample.parallel), rows, strict=True):
-        build(true, sensors._seeds, 3, True, sensors.noise, sensors.bias, 20.0, out)
+        build(true, sensors._seeds, 3, True, sensors.noise, sensors.bias, 20.0, ALL_SIGNALS,
+              out)
     assert np.array_equal(rows[0], rows[1], equal_nan=True) and np.isnan(rows[0]).any()

@@ -6,7 +6,8 @@ the faults and the touchdown watch one Python call at a time, each running its c
 kernels; a control period costs about a hundred microseconds of calls. Here the same kernels
 run in the same order inside one compiled loop (:func:`_run`) over the control periods:
 
-* the sensors (:func:`aimc.uav.sensors._sample`) and the sensor faults
+* the sensors (:func:`aimc.uav.sensors._sample`, the signals the autopilot reads:
+  :data:`AUTOPILOT_SIGNALS`) and the sensor faults
   (:func:`aimc.uav.faults._sensor_fault`);
 * the autopilot's two kernels and, between them, the pitch-rate controller: IMC
   (:func:`aimc.controllers.imc.imc_kernel`), the PID
@@ -101,6 +102,11 @@ _design_s = design_kernel.serial
 _law_s = law_kernel.serial
 _mrac_s = mrac_kernel.serial
 _change_s = change_kernel.serial
+
+#: The signals the autopilot reads (:meth:`Autopilot.step`): all but the roll rate p, which
+#: the loop therefore does not sample (:func:`aimc.uav.sensors._sample`'s ``wanted``; no other
+#: signal's noise changes).
+AUTOPILOT_SIGNALS = np.array([name != "p" for name in SIGNALS])
 
 # the loop's counters (``ints``) and clock (``flts``), read from the objects and written back
 (_I_SENSOR_STEP, _I_WIND_STEP, _I_WIND_CALLS, _I_OBSERVED, _I_ALL_TOUCHED, _I_ANY_TOUCHED,
@@ -223,7 +229,8 @@ def _run(periods, sub, h, kind, ac, wind, sensors, faults, ap, lon_pids, lat_pid
     for _ in range(periods):
         # the sensors (Aircraft.measure)
         _signals(X, obs, airspeed, true, ints)
-        _sample_s(true, s_seeds, ints[_I_SENSOR_STEP], noisy, noise, bias, alt_range, rows)
+        _sample_s(true, s_seeds, ints[_I_SENSOR_STEP], noisy, noise, bias, alt_range,
+                  AUTOPILOT_SIGNALS, rows)
         ints[_I_SENSOR_STEP] += 1
         time = flts[_F_TIME]
         for i in range(f_codes.shape[0]):

@@ -54,6 +54,8 @@ S_AGL = SIGNALS.index("agl")
 N_SIGNALS = len(SIGNALS)
 #: The signals that draw their noise on the first stream (all but the altimeter).
 _N_FIRST = S_AGL
+#: :func:`_sample`'s ``wanted`` for every signal.
+ALL_SIGNALS = np.ones(N_SIGNALS, dtype=np.bool_)
 
 
 @njit(cache=True)
@@ -87,13 +89,22 @@ def true_signals(X, airspeed, out):
 
 
 @kernel
-def _sample(true, seeds, step, noisy, noise, bias, altimeter_range, rows):
+def _sample(true, seeds, step, noisy, noise, bias, altimeter_range, wanted, rows):
     """One sample of every member into ``rows`` (len(SIGNALS), N): the true value (N,
     len(SIGNALS)), plus the signal's noise level times its deviate when ``noisy`` (the first
     :data:`_N_FIRST` signals deviate ``_N_FIRST step + j`` of the first stream, the altimeter
-    deviate ``step`` of its own), plus its bias; the altimeter nan above its range."""
+    deviate ``step`` of its own), plus its bias; the altimeter nan above its range.
+
+    Only the signals j with ``wanted[j]`` are sampled (the others' rows are left as they are):
+    each deviate comes from its own counter, so a signal left out changes no other. Nor is the
+    altimeter's deviate drawn above its range, where the reading is nan whatever it is."""
     for k in prange(true.shape[0]):
         for j in range(N_SIGNALS):
+            if not wanted[j]:
+                continue
+            if j == S_AGL and true[k, j] > altimeter_range:
+                rows[j, k] = np.nan
+                continue
             v = true[k, j]
             if noisy:
                 if j == S_AGL:
@@ -101,10 +112,7 @@ def _sample(true, seeds, step, noisy, noise, bias, altimeter_range, rows):
                 else:
                     d = normal(seeds[k] ^ _STREAM, _N_FIRST * step + j)
                 v = v + d * noise[j]
-            v = v + bias[j]
-            if j == S_AGL and true[k, j] > altimeter_range:
-                v = np.nan
-            rows[j, k] = v
+            rows[j, k] = v + bias[j]
 
 
 class Sensors:
@@ -165,7 +173,7 @@ class Sensors:
         n = 1 if self.batch is None else self.batch
         rows = np.empty((N_SIGNALS, n))  # fresh each sample: callers may keep the arrays
         self._kernel(np.reshape(true, (n, N_SIGNALS)), self._seeds, self._step, self._noisy,
-                     self.noise, self.bias, self.altimeter_range, rows)
+                     self.noise, self.bias, self.altimeter_range, ALL_SIGNALS, rows)
         self._step += 1
         if self.batch is None:
             return {name: float(rows[j, 0]) for j, name in enumerate(SIGNALS)}
