@@ -1,7 +1,8 @@
 """Campaign throughput: AIMC landings in light turbulence with the flare, in one process as a
 batch on the object path and in the compiled loop, beside the aircraft's RK4 steps alone for the
 same landings (the ceiling), one recorded landing on each path, and the same landings as a
-campaign (the compiled loop, as its chunks fly) through one and two local Dask workers."""
+campaign (the compiled loop, as its chunks fly) through one and two local Dask workers, then a
+campaign five times as long through two."""
 
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ CHUNK = 500
 SMALL_CHUNK = 100
 WORKERS = (1, 2)
 CLUSTER_WORKERS = 100  # for the projection
+LONG = 10_000  # landings of the longer two-worker campaign
 
 
 def _spec(landings: int):
@@ -118,8 +120,19 @@ def run() -> list[dict]:
                      "note": (f"{summary.working_rate / (LANDINGS / t_batch):.0%} of the "
                               f"in-process batch (compiled loop); {summary.rate:.1f}/s with the "
                               f"cluster's {summary.startup:.1f} s start-up")})
-    per_worker = rates[max(WORKERS)] / max(WORKERS)
-    rows.append({"case": f"projected: {CLUSTER_WORKERS} workers at the 2-worker rate per worker",
+    # a longer campaign: each worker's one-off costs (its first chunk designs the autopilot and
+    # loads the compiled code) spread over more chunks, as in a campaign of millions
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = run_campaign(_spec(LONG), Path(tmp) / "c", workers=2, chunk=CHUNK, quiet=True)
+    rows.append({"case": f"campaign, 2 local workers, chunks of {CHUNK}, {LONG:,} landings",
+                 "landings": summary.flown, "wall (s)": summary.seconds,
+                 "landings/s": summary.working_rate,
+                 "note": (f"{summary.working_rate / (LANDINGS / t_batch):.0%} of the in-process "
+                          f"batch; {summary.rate:.1f}/s with the cluster's "
+                          f"{summary.startup:.1f} s start-up")})
+    per_worker = summary.working_rate / 2
+    rows.append({"case": f"projected: {CLUSTER_WORKERS} workers at the longer campaign's rate "
+                         "per worker",
                  "landings": "—", "wall (s)": "—",
                  "landings/s": per_worker * CLUSTER_WORKERS,
                  "note": f"{per_worker * CLUSTER_WORKERS * 3600:,.0f} landings per hour; "

@@ -851,3 +851,32 @@ def test_export_names_are_identifiers_or_refused(name, tmp_path):
         assert "name must be a simple identifier" in str(exc)
         return
     assert path == tmp_path / "aircraft" / name / f"{name}.xml" and path.is_file()
+
+
+# -- touchdown metrics ------------------------------------------------------------------------
+
+def _touchdown_state(data) -> np.ndarray:
+    """A state (17,) of unit quaternion, one entry perhaps replaced by a special value."""
+    X = np.zeros(17)
+    X[6] = 1.0  # q0: level, heading north
+    X[3] = 45.0
+    if data.draw(st.booleans(), label="special entry"):
+        X[data.draw(st.integers(0, 16), label="entry")] = data.draw(
+            st.sampled_from(SPECIAL), label="value")
+    return X
+
+
+@FUZZ
+@given(data=st.data())
+def test_touchdown_metrics_fuzzed(data):
+    """``touchdown_metrics``: finite numbers, or an error naming the argument fuzzed (a state
+    with a special entry is X's)."""
+    from aimc.autoland import touchdown_metrics
+    from aimc.uav import load_params
+
+    valid = {"X": _touchdown_state(data), "wind_ned": np.zeros(3), "gust": np.zeros(3),
+             "t": 80.0, "params": load_params(), "contact_points": None}
+    kwargs, name = fuzz_one(data, valid, names=["X", "wind_ned", "gust", "t", "contact_points"])
+    names = {name, "X"}
+    outcome(lambda: touchdown_metrics(**kwargs), names,
+            then=lambda m: assert_finite(list(m.values()), "metrics"))

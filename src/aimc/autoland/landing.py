@@ -68,8 +68,8 @@ from ..uav.dynamics import (
     X_R,
     X_U,
     X_W,
+    check_quaternions,
     dcm,
-    quaternion_to_euler,
     rotation_matrices,
 )
 from ..uav.gear import contact_points as gear_points
@@ -167,33 +167,101 @@ def _as_tuple(wind: np.ndarray) -> tuple:
     return tuple(wind.tolist()) if wind.ndim == 1 else tuple(map(tuple, wind.tolist()))
 
 
+#: The columns of :func:`_touchdown_kernel`: the main wheels' position (x, y), the sink rate,
+#: the drift velocity, the heading ψ (the crab), the airspeed, the ground speed, the pitch θ
+#: and the bank φ (angles in rad).
+_TD_COLUMNS = ("x", "y", "sink_rate", "drift_velocity", "psi", "airspeed", "ground_speed",
+               "theta", "phi")
+
+
+@njit(cache=True)
+def _touchdown_kernel(X, wind, gust, main, out):
+    """The touchdown numbers :data:`_TD_COLUMNS` of aircraft i into ``out[i]``, from its state
+    X[i] (17,), mean wind (NED) and gust (body axes) and its main wheels' midpoint ``main[i]``
+    (body axes, m): the midpoint's position p + R m, the velocity R v (its down part the sink),
+    the airspeed |R v − wind − R gust| (by hypot, without overflow), the main wheels' velocity
+    R (v + ω × m) across the heading ψ, and the 3-2-1 Euler angles of the quaternion (the
+    formulas of :func:`~aimc.uav.dynamics.quaternion_to_euler`), each in the C library's
+    arithmetic, so that no number depends on the batch, the processor's vector units or a
+    BLAS."""
+    for i in range(X.shape[0]):
+        q0, q1, q2, q3 = X[i, X_Q0], X[i, X_Q1], X[i, X_Q2], X[i, X_Q3]
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm(q0, q1, q2, q3)
+        mx, my, mz = main[i, 0], main[i, 1], main[i, 2]
+        u, v, w = X[i, X_U], X[i, X_U + 1], X[i, X_W]
+        vn = r00 * u + r01 * v + r02 * w
+        ve = r10 * u + r11 * v + r12 * w
+        vd = r20 * u + r21 * v + r22 * w
+        gx, gy, gz = gust[i, 0], gust[i, 1], gust[i, 2]
+        an = vn - wind[i, 0] - (r00 * gx + r01 * gy + r02 * gz)
+        ae = ve - wind[i, 1] - (r10 * gx + r11 * gy + r12 * gz)
+        ad = vd - wind[i, 2] - (r20 * gx + r21 * gy + r22 * gz)
+        p, q, r = X[i, X_P], X[i, X_Q], X[i, X_R]
+        cx, cy, cz = u + (q * mz - r * my), v + (r * mx - p * mz), w + (p * my - q * mx)
+        phi = math.atan2(2.0 * (q0 * q1 + q2 * q3), 1.0 - 2.0 * (q1 * q1 + q2 * q2))
+        theta = math.asin(min(max(2.0 * (q0 * q2 - q3 * q1), -1.0), 1.0))
+        psi = math.atan2(2.0 * (q0 * q3 + q1 * q2), 1.0 - 2.0 * (q2 * q2 + q3 * q3))
+        out[i, 0] = X[i, X_PN] + (r00 * mx + r01 * my + r02 * mz)
+        out[i, 1] = X[i, X_PE] + (r10 * mx + r11 * my + r12 * mz)
+        out[i, 2] = vd
+        out[i, 3] = (-math.sin(psi) * (r00 * cx + r01 * cy + r02 * cz)
+                     + math.cos(psi) * (r10 * cx + r11 * cy + r12 * cz))
+        out[i, 4] = psi
+        out[i, 5] = math.hypot(math.hypot(an, ae), ad)
+        out[i, 6] = math.hypot(vn, ve)
+        out[i, 7] = theta
+        out[i, 8] = phi
+
+
+def _main_midpoints(contact_points: np.ndarray) -> np.ndarray:
+    """The main wheels' midpoint (..., 3) of contact points (..., 4, 3) (nose, left and right
+    main, tail)."""
+    return 0.5 * (contact_points[..., 1, :] + contact_points[..., 2, :])
+
+
+def _metrics_of(row: np.ndarray, t: float) -> dict:
+    """The touchdown metrics' dict of one row of :func:`_touchdown_kernel` at time t."""
+    x, y, sink, drift, psi, airspeed, ground_speed, theta, phi = (float(v) for v in row)
+    return {"x": x, "y": y, "sink_rate": sink, "drift_velocity": drift,
+            "crab_deg": math.degrees(psi), "airspeed": airspeed, "ground_speed": ground_speed,
+            "pitch_deg": math.degrees(theta), "bank_deg": math.degrees(phi),
+            "heading_deg": math.degrees(psi), "time": float(t)}
+
+
+#: How far from 1 the norm of :func:`touchdown_metrics`' attitude quaternion may be (the flight
+#: model renormalises it every step).
+QUATERNION_TOLERANCE = 1e-6
+
+
 def touchdown_metrics(X: np.ndarray, wind_ned: np.ndarray, gust: np.ndarray, t: float,
                       params: AircraftParams | Airframe,
                       contact_points: np.ndarray | None = None) -> dict:
     """The touchdown numbers of the module docstring from one aircraft's state (17,); the main
     wheels from ``contact_points`` (4, 3) (:attr:`aimc.uav.Aircraft.contact_points`, which a
     centre-of-gravity fault moves) or else from ``params`` (a parameter file or an
-    :class:`~aimc.uav.airframe.Airframe`)."""
-    quat = X[X_Q0: X_Q3 + 1]
-    R = rotation_matrices(quat)
+    :class:`~aimc.uav.airframe.Airframe`). The arrays must be finite, X's quaternion of norm 1
+    (within :data:`QUATERNION_TOLERANCE`)."""
+    X = _shaped("X", X, (17,))
+    check_quaternions("X", X[None, :], tolerance=QUATERNION_TOLERANCE)
+    wind_ned, gust = _shaped("wind_ned", wind_ned, (3,)), _shaped("gust", gust, (3,))
+    t = _checks.real("t", t)
     if contact_points is None:
         points = gear_points(params)
         main = 0.5 * (points["left_main"] + points["right_main"])
     else:
-        main = 0.5 * (contact_points[1] + contact_points[2])
-    pos = X[X_PN: X_PD + 1] + R @ main
-    v_ned = R @ X[X_U: X_W + 1]
-    v_air = v_ned - wind_ned - R @ gust
-    euler = quaternion_to_euler(quat)
-    v_main = R @ (X[X_U: X_W + 1] + np.cross(X[X_P: X_R + 1], main))
-    psi = euler[2]
-    drift = -math.sin(psi) * v_main[0] + math.cos(psi) * v_main[1]
-    return {"x": float(pos[0]), "y": float(pos[1]), "sink_rate": float(v_ned[2]),
-            "drift_velocity": float(drift), "crab_deg": float(math.degrees(psi)),
-            "airspeed": float(np.linalg.norm(v_air)),
-            "ground_speed": float(np.hypot(v_ned[0], v_ned[1])),
-            "pitch_deg": float(math.degrees(euler[1])), "bank_deg": float(math.degrees(euler[0])),
-            "heading_deg": float(math.degrees(euler[2])), "time": float(t)}
+        main = _main_midpoints(_shaped("contact_points", contact_points, (4, 3)))
+    out = np.empty((1, len(_TD_COLUMNS)))
+    _touchdown_kernel(X[None, :], wind_ned[None, :], gust[None, :],
+                      np.asarray(main, dtype=float)[None, :], out)
+    return _metrics_of(out[0], t)
+
+
+def _shaped(name: str, value, shape: tuple) -> np.ndarray:
+    """``value`` as a finite float array of ``shape``, or an error naming ``name``."""
+    arr = _checks.finite_array(name, value)
+    if arr.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}; got {arr.shape}")
+    return arr
 
 
 def _contact_fraction(h_before: float, h_after: float) -> float:
@@ -360,25 +428,33 @@ class _Touchdowns:
             c["true_gain"][new] = ac.pitch_gain(self.w_loop)[new]
             c["lambda"][new] = self.ap.inner.log["lam"][new]
 
-    def _contact(self, i: int, dt: float) -> dict:
-        """Aircraft i's touchdown metrics, interpolated to the instant of contact in the
-        integration step ``dt`` (s) that reached it."""
+    def _contacts(self, idx: np.ndarray, dt: float) -> list[dict]:
+        """The touchdown metrics of the aircraft ``idx``, each interpolated to the instant of
+        its contact in the integration step ``dt`` (s) that reached it."""
         c = self.contact
-        wind_i, gust_i, t, points = c["wind"][i], c["gust"][i], c["t"][i], c["points"][i]
-        f = _contact_fraction(c["h_before"][i], c["h"][i])
-        m = _interpolate(
-            touchdown_metrics(c["X_before"][i], wind_i, gust_i, t - dt, self.params, points),
-            touchdown_metrics(c["X"][i], wind_i, gust_i, t, self.params, points), f)
-        wheels = _points_ned(c["X"][i: i + 1], points[:3])[0]
-        m["on_runway"] = bool(np.all(self.runway.contains(wheels[:, 0], wheels[:, 1])))
-        m["flare_height"] = float(c["flare_height"][i])
-        if self.adaptive:
-            inner = self.ap.inner
-            model = ARX(c["a"][i], c["b"][i], inner.model.nk, inner.dt)
-            m["model_gain"] = float(abs(model.frequency_response([self.w_loop])[0]))
-            m["true_gain"] = float(c["true_gain"][i])
-            m["lambda"] = float(c["lambda"][i])
-        return m
+        wind, gust, t, points = c["wind"][idx], c["gust"][idx], c["t"][idx], c["points"][idx]
+        main = _main_midpoints(points)
+        rows = {}
+        for key in ("X_before", "X"):
+            rows[key] = np.empty((idx.size, len(_TD_COLUMNS)))
+            _touchdown_kernel(c[key][idx], wind, gust, main, rows[key])
+        wheels = _points_ned(c["X"][idx], points[:, :3])
+        on_runway = np.all(self.runway.contains(wheels[..., 0], wheels[..., 1]), axis=1)
+        out = []
+        for j, i in enumerate(idx):
+            f = _contact_fraction(c["h_before"][i], c["h"][i])
+            m = _interpolate(_metrics_of(rows["X_before"][j], t[j] - dt),
+                             _metrics_of(rows["X"][j], t[j]), f)
+            m["on_runway"] = bool(on_runway[j])
+            m["flare_height"] = float(c["flare_height"][i])
+            if self.adaptive:
+                inner = self.ap.inner
+                model = ARX(c["a"][i], c["b"][i], inner.model.nk, inner.dt)
+                m["model_gain"] = float(abs(model.frequency_response([self.w_loop])[0]))
+                m["true_gain"] = float(c["true_gain"][i])
+                m["lambda"] = float(c["lambda"][i])
+            out.append(m)
+        return out
 
     def ground(self, ac: Aircraft) -> None:
         """Once per control period: the wheels' offset from the centreline and the wing tips
@@ -405,8 +481,9 @@ class _Touchdowns:
             mains = _points_ned(self.X_stop[stopped], self.points_stop[stopped, 1:3])
             self.stopped_on_runway[stopped] = np.all(
                 self.runway.contains(mains[..., 0], mains[..., 1]), axis=1)
-        for i in np.flatnonzero(self.touched):
-            self.metrics[i] = self._contact(i, dt)
+        idx = np.flatnonzero(self.touched)
+        for i, m in zip(idx, self._contacts(idx, dt), strict=True):
+            self.metrics[i] = m
         return [self.result(i) for i in range(self.touched.size)]
 
     def result(self, i: int) -> dict:
