@@ -53,6 +53,18 @@ def _ceiling(n: int, steps: int, seeds) -> float:
     return time.perf_counter() - t0
 
 
+def _campaign(spec, workers: int, batch_rate: float, case: str):
+    """Run ``spec`` on ``workers`` local workers in a throw-away directory: its summary and the
+    table's row, whose note sets its rate beside the in-process batch's ``batch_rate``."""
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = run_campaign(spec, Path(tmp) / "c", workers=workers, chunk=CHUNK, quiet=True)
+    return summary, {"case": case, "landings": summary.flown, "wall (s)": summary.seconds,
+                     "landings/s": summary.working_rate,
+                     "note": (f"{summary.working_rate / batch_rate:.0%} of the in-process batch "
+                              f"(compiled loop); {summary.rate:.1f}/s with the cluster's "
+                              f"{summary.startup:.1f} s start-up")}
+
+
 def run() -> list[dict]:
     design = design_autopilot()
     spec = _spec(LANDINGS)
@@ -111,25 +123,15 @@ def run() -> list[dict]:
                      "wall (s)": t_one, "landings/s": 1.0 / t_one, "note": "time series kept"})
     rates = {}
     for n in WORKERS:
-        with tempfile.TemporaryDirectory() as tmp:
-            summary = run_campaign(spec, Path(tmp) / "c", workers=n, chunk=CHUNK, quiet=True)
+        summary, row = _campaign(spec, n, LANDINGS / t_batch,
+                                 f"campaign, {n} local worker{'s' * (n > 1)}, chunks of {CHUNK}")
         rates[n] = summary.working_rate
-        rows.append({"case": f"campaign, {n} local worker{'s' * (n > 1)}, chunks of {CHUNK}",
-                     "landings": summary.flown, "wall (s)": summary.seconds,
-                     "landings/s": summary.working_rate,
-                     "note": (f"{summary.working_rate / (LANDINGS / t_batch):.0%} of the "
-                              f"in-process batch (compiled loop); {summary.rate:.1f}/s with the "
-                              f"cluster's {summary.startup:.1f} s start-up")})
+        rows.append(row)
     # a longer campaign: each worker's one-off costs (its first chunk designs the autopilot and
     # loads the compiled code) spread over more chunks, as in a campaign of millions
-    with tempfile.TemporaryDirectory() as tmp:
-        summary = run_campaign(_spec(LONG), Path(tmp) / "c", workers=2, chunk=CHUNK, quiet=True)
-    rows.append({"case": f"campaign, 2 local workers, chunks of {CHUNK}, {LONG:,} landings",
-                 "landings": summary.flown, "wall (s)": summary.seconds,
-                 "landings/s": summary.working_rate,
-                 "note": (f"{summary.working_rate / (LANDINGS / t_batch):.0%} of the in-process "
-                          f"batch; {summary.rate:.1f}/s with the cluster's "
-                          f"{summary.startup:.1f} s start-up")})
+    summary, row = _campaign(_spec(LONG), 2, LANDINGS / t_batch,
+                             f"campaign, 2 local workers, chunks of {CHUNK}, {LONG:,} landings")
+    rows.append(row)
     per_worker = summary.working_rate / 2
     rows.append({"case": f"projected: {CLUSTER_WORKERS} workers at the longer campaign's rate "
                          "per worker",
