@@ -10,6 +10,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from aimc._jit import PARALLEL_BATCH
@@ -53,16 +54,40 @@ def _ceiling(n: int, steps: int, seeds) -> float:
     return time.perf_counter() - t0
 
 
-def _campaign(spec, workers: int, batch_rate: float, case: str):
+def _campaign(spec, workers: int, one: float | None, two: float, case: str):
     """Run ``spec`` on ``workers`` local workers in a throw-away directory: its summary and the
-    table's row, whose note sets its rate beside the in-process batch's ``batch_rate``."""
+    table's row, whose note sets its rate beside the compiled in-process batch's of the same
+    landings on one thread (``one``, if measured) and on two (``two``; landings/s)."""
     with tempfile.TemporaryDirectory() as tmp:
         summary = run_campaign(spec, Path(tmp) / "c", workers=workers, chunk=CHUNK, quiet=True)
+    rate = summary.working_rate
     return summary, {"case": case, "landings": summary.flown, "wall (s)": summary.seconds,
-                     "landings/s": summary.working_rate,
-                     "note": (f"{summary.working_rate / batch_rate:.0%} of the in-process batch "
-                              f"(compiled loop); {summary.rate:.1f}/s with the cluster's "
-                              f"{summary.startup:.1f} s start-up")}
+                     "landings/s": rate,
+                     "note": ((f"{rate / one:.0%} of the in-process batch on one thread, "
+                               if one else "") + f"{rate / two:.0%} of it on two threads; "
+                              f"{summary.rate:.1f}/s with the cluster's {summary.startup:.1f} s "
+                              "start-up")}
+
+
+def _timed_batch(seeds, design, threads: int, compiled: bool = True, size: int | None = None):
+    """Seconds for ``seeds``' landings in process with ``threads`` numba threads (a compiled
+    batch flies as one group per thread: aimc.autoland.landing.SPLIT_BATCH), as one batch or
+    in batches of ``size`` one after another, the touched-down count and the last batch's
+    result."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        size = size or len(seeds)
+        t0 = time.perf_counter()
+        touched = 0
+        for k in range(0, len(seeds), size):
+            res = fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds[k: k + size],
+                      batch=len(seeds[k: k + size]), design=design, record=False,
+                      compiled=compiled)
+            touched += sum(m["touched_down"] for m in res.metrics)
+        return time.perf_counter() - t0, touched, res
+    finally:
+        numba.set_num_threads(before)
 
 
 def run() -> list[dict]:
@@ -74,11 +99,7 @@ def run() -> list[dict]:
     for compiled, path in ((False, "object path"), (True, "compiled loop")):
         fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds[:4], batch=4, design=design,
             record=False, compiled=compiled)  # compile
-        t0 = time.perf_counter()
-        res = fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds, batch=LANDINGS, design=design,
-                  record=False, compiled=compiled)
-        t_path[compiled] = time.perf_counter() - t0
-        touched = sum(m["touched_down"] for m in res.metrics)
+        t_path[compiled], touched, res = _timed_batch(seeds, design, 1, compiled)
         rows.append({"case": f"in-process batch of {LANDINGS}, {path} (one core)",
                      "landings": LANDINGS, "wall (s)": t_path[compiled],
                      "landings/s": LANDINGS / t_path[compiled],
@@ -86,15 +107,17 @@ def run() -> list[dict]:
                          f"; {t_path[False] / t_path[True]:.2f} × the object path"
                          if compiled else "")})
     t_batch = t_path[True]  # what a campaign's chunks fly (aimc.campaigns.chunk)
+    t_two, touched, _ = _timed_batch(seeds, design, 2)
+    rows.append({"case": f"in-process batch of {LANDINGS}, compiled loop, two threads (two "
+                         "cores)", "landings": LANDINGS, "wall (s)": t_two,
+                 "landings/s": LANDINGS / t_two,
+                 "note": f"{touched} touched down; two groups in threads; "
+                         f"{t_batch / t_two:.2f} × one thread"})
     for size in (CHUNK, SMALL_CHUNK):
-        t0 = time.perf_counter()
-        for k in range(0, LANDINGS, size):
-            fly("aimc", (0.0, 0.0, 0.0), "light", seed=seeds[k: k + size], batch=size,
-                design=design, record=False, compiled=True)
-        t = time.perf_counter() - t0
+        t, _, _ = _timed_batch(seeds, design, 1, size=size)
         rows.append({"case": f"in-process, compiled loop, chunks of {size} one after another",
                      "landings": LANDINGS, "wall (s)": t, "landings/s": LANDINGS / t,
-                     "note": f"{LANDINGS // size} batches"})
+                     "note": f"{LANDINGS // size} batches, one thread"})
     # one larger batch: its kernels take their multi-threaded builds on both cores (the object
     # path; the compiled loop calls the serial builds)
     big = 2 * LANDINGS + 96
@@ -123,13 +146,19 @@ def run() -> list[dict]:
                      "wall (s)": t_one, "landings/s": 1.0 / t_one, "note": "time series kept"})
     rates = {}
     for n in WORKERS:
-        summary, row = _campaign(spec, n, LANDINGS / t_batch,
+        summary, row = _campaign(spec, n, LANDINGS / t_batch, LANDINGS / t_two,
                                  f"campaign, {n} local worker{'s' * (n > 1)}, chunks of {CHUNK}")
         rates[n] = summary.working_rate
         rows.append(row)
     # a longer campaign: each worker's one-off costs (its first chunk designs the autopilot and
     # loads the compiled code) spread over more chunks, as in a campaign of millions
-    summary, row = _campaign(_spec(LONG), 2, LANDINGS / t_batch,
+    long_seeds = landing_seeds(1, spec.cells[0], range(LONG))
+    t_long, touched, _ = _timed_batch(long_seeds, design, 2)
+    rows.append({"case": f"in-process batch of {LONG:,}, compiled loop, two threads (two "
+                         "cores)", "landings": LONG, "wall (s)": t_long,
+                 "landings/s": LONG / t_long,
+                 "note": f"{touched} touched down; the longer campaign's landings"})
+    summary, row = _campaign(_spec(LONG), 2, None, LONG / t_long,
                              f"campaign, 2 local workers, chunks of {CHUNK}, {LONG:,} landings")
     rows.append(row)
     per_worker = summary.working_rate / 2

@@ -276,6 +276,23 @@ def test_a_chunk_flies_each_landing_as_fly_does_alone():
         fly_chunk(spec, cell, [])
 
 
+def test_a_chunk_flies_as_one_group_on_its_workers_core(monkeypatch):
+    import numba
+
+    import aimc.autoland.landing as landing
+
+    def split(*args):
+        raise AssertionError("a chunk must not split over threads")
+
+    monkeypatch.setattr(landing, "_fly_groups", split)
+    spec = parse_spec({"campaign": {"name": "c", "landings": landing.SPLIT_BATCH, "seed": 2},
+                       "grid": {"controller": ["pid"]}})
+    before = numba.get_num_threads()
+    table = fly_chunk(spec, spec.cells[0], range(landing.SPLIT_BATCH))
+    assert table.num_rows == landing.SPLIT_BATCH
+    assert numba.get_num_threads() == before  # the caller's count is given back
+
+
 def test_a_jsbsim_cell_flies_as_fly_does_on_jsbsim():
     # the spec's aircraft exported to JSBSim, our design of it; sensor faults fly there
     spec = parse_spec({"campaign": {"name": "j", "landings": 2, "seed": 4, "flare": False},

@@ -88,6 +88,42 @@ def test_a_run_that_ends_before_every_stop_matches(design):
     assert len(b.t) == len(a.t) == round(79.0 / design.dt)
 
 
+@pytest.fixture
+def threads():
+    """numba's thread count, set for the test and restored after it."""
+    import numba
+
+    before = numba.get_num_threads()
+    yield numba.set_num_threads
+    numba.set_num_threads(before)
+
+
+@pytest.mark.skipif(__import__("numba").config.NUMBA_NUM_THREADS < 2,
+                    reason="needs two numba threads")
+def test_a_batch_split_over_threads_is_the_whole_batch(design, threads):
+    from aimc.autoland.landing import SPLIT_BATCH, _groups
+
+    N = SPLIT_BATCH + 6
+    winds = np.zeros((N, 3))
+    winds[N // 2:] = (-6.0, -10.0, 0.0)  # the second group lands into a headwind
+    args = dict(seed=list(range(100, 100 + N)), batch=N, design=design, record=False,
+                compiled=True, faults=parse_faults("elevator=0.5@h=30"))
+    threads(1)
+    assert _groups(N) == 1
+    whole = fly("aimc", winds, "light", **args)
+    threads(2)
+    assert _groups(N) == 2 and _groups(SPLIT_BATCH - 1) == 1
+    assert _groups(4096) == 4  # no group reaches the threaded kernels' 2,048 members
+    split = fly("aimc", winds, "light", **args)
+    _same_landings(whole, split)  # metrics, fault times, the duration and the final states
+    # the two groups alone stop at different times: the earlier one flew on in the split run
+    halves = [fly("aimc", winds[k], "light", **{**args, "seed": args["seed"][k],
+                                                 "batch": len(args["seed"][k])})
+              for k in (slice(0, N // 2), slice(N // 2, N))]
+    assert halves[0].duration != halves[1].duration
+    assert split.duration == max(h.duration for h in halves)
+
+
 def test_compiled_must_be_a_bool():
     with pytest.raises(TypeError, match="compiled"):
         fly(compiled="yes", t_max=0.1)

@@ -203,11 +203,13 @@ def _inner(kind, r, y, imc, pid, est, sup, des, law, mrac, chg, sc, ints):
     return u
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _run(periods, sub, h, kind, ac, wind, sensors, faults, ap, lon_pids, lat_pids, imc, pid,
-         est, sup, des, law, mrac, chg, sc, watch, rec, w_loop, ints, flts):
+         est, sup, des, law, mrac, chg, sc, watch, rec, w_loop, ints, flts, until_stopped):
     """The control periods of :func:`~aimc.autoland.fly` from the second on (the module
-    docstring); returns :data:`DONE` or where it stopped with an error."""
+    docstring), ending early once every member has stopped if ``until_stopped``; returns
+    :data:`DONE` or where it stopped with an error. Releases the GIL: batches may fly in
+    threads of their own."""
     X, P, obs, true, K, height, airspeed = ac
     wS, ned, gust, w_seeds, w_cfg = wind
     s_seeds, noise, bias, s_cfg, rows = sensors
@@ -336,7 +338,7 @@ def _run(periods, sub, h, kind, ac, wind, sensors, faults, ap, lon_pids, lat_pid
                     rec_a[k, i] = a_model[m]
                     rec_b[k, i] = b_model[m]
         ints[_I_PERIODS] += 1
-        if ints[_I_N_STOPPED] == N:
+        if until_stopped and ints[_I_N_STOPPED] == N:
             break
     return DONE
 
@@ -415,12 +417,13 @@ def _controller(inner, n: int) -> tuple:
     return kind, imc, pid, est, sup, des, law, mrac, chg, sc
 
 
-def _run_loop(ac, ap, watch, rec, sub: int, periods: int) -> None:
+def _run_loop(ac, ap, watch, rec, sub: int, periods: int, until_stopped: bool = True) -> int:
     """Up to ``periods`` control periods of :func:`~aimc.autoland.fly` (after its first, on
     the object path) in one call of :func:`_run`, on the arrays of the aircraft ``ac`` (an
     :class:`~aimc.uav.Aircraft`), the autopilot ``ap``, the touchdown watch and the recorder
-    (or None), with ``sub`` integration steps a period; the objects are left as the object
-    path leaves them."""
+    (or None), with ``sub`` integration steps a period, fewer once every member has stopped if
+    ``until_stopped``; the objects are left as the object path leaves them. Returns the
+    periods flown."""
     N = ac.batch
     w = ac.wind
     if w.shear:
@@ -446,7 +449,7 @@ def _run_loop(ac, ap, watch, rec, sub: int, periods: int) -> None:
         s._step, w._step, w._calls, ac._observed, watch._all_touched, watch._any_touched,
         watch._n_stopped, ap._n_flaring]
     ints[_I_RLS_UPDATES] = ap.inner.rls.n_updates if adaptive else 0
-    ints[_I_PERIODS] = rec.n if has_rec else 0
+    ints[_I_PERIODS] = start = rec.n if has_rec else 0
     flts = np.array([ac.time])
     code = _run(
         periods, sub, ac.dt, kind,
@@ -468,7 +471,8 @@ def _run_loop(ac, ap, watch, rec, sub: int, periods: int) -> None:
          c["X_before"], c["X"], c["h_before"], c["h"], c["t"], c["gust"], c["points"],
          c["flare_height"], c["true_gain"], c["lambda"], c_a, c_b, ap.flare_height, _zeros(N),
          _zeros(N)),
-        (has_rec, rec_rows, rec_a, rec_b), float(watch.w_loop), ints, flts)
+        (has_rec, rec_rows, rec_a, rec_b), float(watch.w_loop), ints, flts,
+        bool(until_stopped))
     # the counters back into the objects
     s._step, w._step, w._calls = (int(ints[i]) for i in (_I_SENSOR_STEP, _I_WIND_STEP,
                                                         _I_WIND_CALLS))
@@ -487,3 +491,4 @@ def _run_loop(ac, ap, watch, rec, sub: int, periods: int) -> None:
         ac.step(ap.commands)  # raises the object path's error for these commands
     elif code == BAD_STATE:
         ac._raise_nonfinite()
+    return int(ints[_I_PERIODS]) - start

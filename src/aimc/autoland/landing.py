@@ -44,12 +44,15 @@ period (``true_gain`` nan below 0.5 m/s of airspeed).
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 from numba import njit
 
 from .. import _checks
+from .._jit import PARALLEL_BATCH
 from ..models.arx import ARX
 from ..uav.aircraft import Aircraft
 from ..uav.airframe import Airframe
@@ -76,7 +79,7 @@ from ..uav.gear import contact_points as gear_points
 from ..uav.gear import tip_over_angle
 from ..uav.params import AircraftParams, load_params
 from ..uav.sensors import S_GROUND_SPEED, S_PHI, S_PSI, S_THETA, S_VD
-from ..uav.wind import Wind
+from ..uav.wind import Wind, member_seeds
 from .autopilot import INNER, Autopilot
 from .loop_design import AutopilotDesign, OwnModel, design_autopilot, flight_model
 from .runway import Runway
@@ -675,7 +678,11 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         Run the control periods in one compiled loop (:mod:`aimc.autoland.compiled`): the same
         kernels in the same order, so the same landings bit for bit, without a Python call per
         period (campaign chunks fly it). Our engine only: with ``engine="jsbsim"`` the object
-        path flies.
+        path flies. A batch of at least :data:`SPLIT_BATCH` members without time series
+        (``record=False``) flies as one group of members per numba thread
+        (``numba.get_num_threads()``, the calling thread's; a campaign's chunk sets it to one),
+        each group in a thread of its own: the same landings, final states and duration as
+        the whole batch in one thread.
     """
     controller = _checks.choice("controller", controller, INNER)
     engine = _checks.choice("engine", engine, ENGINES)
@@ -707,37 +714,120 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
     if not isinstance(runway, Runway):
         raise TypeError(f"runway must be a Runway; got {type(runway).__name__}")
     sub = max(1, round(design.dt / dt))
-    h = design.dt / sub
-    air = Wind(wind, turbulence, seed=seed, batch=N)
-    if engine == "aimc":
-        ac = Aircraft(params, batch=N, dt=h, wind=air, seed=seed, sensors=sensor_noise,
-                      faults=faults)
-    else:
-        ac = model.fleet(batch=N, dt=h, wind=air, seed=seed, sensors=sensor_noise,
-                         faults=faults)
-    ap = Autopilot(design, controller, track, aimc_options, batch=N, flare=flare,
-                   anti_windup=anti_windup, runway=runway)
-    ac.reset(_initial_states(model, wind, track, ap.shift))
-    watch = _Touchdowns(N, model.airframe, ap, w_loop=1.0 / design.lam_q, runway=runway)
     periods = round(t_max / design.dt)
-    rec = _Recorder(1.0 / design.lam_q, ap.inner, N, periods) if record else None
-    if compiled and engine == "aimc" and periods > 1:
-        from .compiled import _run_loop  # the loop in one call, from the second period on
+    setup = dict(model=model, params=params, design=design, track=track, controller=controller,
+                 turbulence=turbulence, sub=sub, sensor_noise=sensor_noise, faults=faults,
+                 aimc_options=aimc_options, flare=flare, anti_windup=anti_windup,
+                 runway=runway, record=record, periods=periods, engine=engine)
+    compiled = compiled and engine == "aimc" and periods > 1
+    groups = _groups(N) if compiled and not record else 1
+    if groups == 1:
+        flight = _Flight(wind=wind, seed=seed, N=N, **setup)
+        flight.run(compiled)
+        return flight.result(wind)
+    return _fly_groups(setup, wind, seed, N, groups)
 
-        if not period(ac, ap, watch, rec, sub):
-            _run_loop(ac, ap, watch, rec, sub, periods - 1)
-    else:
-        for _ in range(periods):
-            if period(ac, ap, watch, rec, sub):
-                break
-    result = LandingResult(metrics=watch.results(ac.dt),
-                           final_state=ac.X.copy(), controller=controller,
-                           wind=_as_tuple(wind), glide_path_shift=ap.shift,
-                           faults=ac.faults.faults, fault_times=ac.faults.triggered_at.copy(),
-                           duration=ac.time)
-    if rec is not None:
-        result.series = rec.arrays()
-        result.t = np.arange(1, len(result.series["north"]) + 1) * design.dt
-    if controller == "aimc" and record:
-        result.series["supervisor"] = ap.inner.summary()
-    return result
+
+#: From this many members a compiled batch without time series flies as one group per numba
+#: thread, each group in a thread of its own (:func:`_fly_groups`).
+SPLIT_BATCH = 64
+
+
+def _groups(N: int) -> int:
+    """How many groups a compiled batch of N members flies in: one per numba thread from
+    :data:`SPLIT_BATCH` members on (more if a group would reach :data:`PARALLEL_BATCH`, where
+    the first period's kernels would take their threaded builds), else one."""
+    threads = numba.get_num_threads()
+    if threads < 2 or N < SPLIT_BATCH:
+        return 1
+    per_thread = math.ceil(N / (threads * (PARALLEL_BATCH - 1)))
+    return min(N, threads * per_thread)
+
+
+def _fly_groups(setup: dict, wind: np.ndarray, seed, N: int, groups: int) -> LandingResult:
+    """:func:`fly`'s compiled batch as ``groups`` contiguous groups of members, each flown in a
+    thread (the compiled loop releases the GIL), the result the whole batch's: a member's
+    landing does not depend on the batch it flies in, and a group whose members all stopped
+    before the others' flies on, as in the whole batch, until the last one stops (or
+    ``t_max``), so that its final states and the duration are the whole batch's too."""
+    seeds = member_seeds(seed, N)
+    parts = np.array_split(np.arange(N), groups)
+    flights = [_Flight(wind=wind[idx] if wind.ndim == 2 else wind,
+                       seed=[int(v) for v in seeds[idx]], N=idx.size, **setup)
+               for idx in parts]
+    with ThreadPoolExecutor(max_workers=numba.get_num_threads()) as pool:
+        list(pool.map(lambda f: f.run(True), flights))
+        last = max(f.flown for f in flights)
+        list(pool.map(lambda f: f.run(True, until=last), flights))
+    results = [f.result(wind[idx] if wind.ndim == 2 else wind)
+               for f, idx in zip(flights, parts, strict=True)]
+    first = results[0]
+    return LandingResult(metrics=[m for r in results for m in r.metrics],
+                         final_state=np.concatenate([r.final_state for r in results]),
+                         controller=first.controller, wind=_as_tuple(wind),
+                         glide_path_shift=first.glide_path_shift, faults=first.faults,
+                         fault_times=np.concatenate([r.fault_times for r in results], axis=1),
+                         duration=first.duration)
+
+
+class _Flight:
+    """One batch of :func:`fly`: the aircraft, the autopilot, the touchdown watch and the
+    recorder, flown period by period (:meth:`run`) and turned into a :class:`LandingResult`."""
+
+    def __init__(self, *, model, params, design, track, controller, turbulence, sub,
+                 sensor_noise, faults, aimc_options, flare, anti_windup, runway, record,
+                 periods, engine, wind, seed, N):
+        self.design, self.controller, self.sub, self.periods = design, controller, sub, periods
+        self.record, self.flown, self.stopped = record, 0, False
+        h = design.dt / sub
+        air = Wind(wind, turbulence, seed=seed, batch=N)
+        if engine == "aimc":
+            self.ac = Aircraft(params, batch=N, dt=h, wind=air, seed=seed,
+                               sensors=sensor_noise, faults=faults)
+        else:
+            self.ac = model.fleet(batch=N, dt=h, wind=air, seed=seed, sensors=sensor_noise,
+                                  faults=faults)
+        self.ap = Autopilot(design, controller, track, aimc_options, batch=N, flare=flare,
+                            anti_windup=anti_windup, runway=runway)
+        self.ac.reset(_initial_states(model, wind, track, self.ap.shift))
+        self.watch = _Touchdowns(N, model.airframe, self.ap, w_loop=1.0 / design.lam_q,
+                                 runway=runway)
+        self.rec = (_Recorder(1.0 / design.lam_q, self.ap.inner, N, periods) if record
+                    else None)
+
+    def run(self, compiled: bool, until: int | None = None) -> None:
+        """Fly until every member has stopped or ``t_max``; with ``until``, on to that many
+        periods (or ``t_max``) whether they have stopped or not."""
+        end = self.periods if until is None else min(until, self.periods)
+        if self.flown >= end or (self.stopped and until is None):
+            return
+        args = (self.ac, self.ap, self.watch, self.rec, self.sub)
+        if compiled and self.flown == 0:
+            self.stopped = period(*args)
+            self.flown = 1
+        if compiled:
+            if not self.stopped or until is not None:
+                from .compiled import _run_loop  # the loop in one call
+
+                self.flown += _run_loop(*args, end - self.flown, until_stopped=until is None)
+                self.stopped = self.stopped or self.watch.all_stopped
+            return
+        while self.flown < end:
+            self.stopped = period(*args)
+            self.flown += 1
+            if self.stopped and until is None:
+                return
+
+    def result(self, wind: np.ndarray) -> LandingResult:
+        ac, ap, watch, rec = self.ac, self.ap, self.watch, self.rec
+        result = LandingResult(metrics=watch.results(ac.dt),
+                               final_state=ac.X.copy(), controller=self.controller,
+                               wind=_as_tuple(wind), glide_path_shift=ap.shift,
+                               faults=ac.faults.faults,
+                               fault_times=ac.faults.triggered_at.copy(), duration=ac.time)
+        if rec is not None:
+            result.series = rec.arrays()
+            result.t = np.arange(1, len(result.series["north"]) + 1) * self.design.dt
+        if self.controller == "aimc" and self.record:
+            result.series["supervisor"] = ap.inner.summary()
+        return result

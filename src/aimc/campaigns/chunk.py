@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 
+import numba
 import numpy as np
 import pyarrow as pa
 
@@ -62,10 +63,17 @@ def fly_chunk(spec: CampaignSpec, cell: Cell, landings) -> pa.Table:
     else:
         winds = np.tile(np.asarray(cell.wind, dtype=float), (n, 1))
     params, design, aircraft = _design(spec, cell.engine)
-    result = fly(cell.controller, winds, cell.turbulence, seed=seeds, batch=n, params=params,
-                 design=design, record=False, flare=spec.flare,
-                 faults=parse_faults(cell.fault), engine=cell.engine, aircraft=aircraft,
-                 compiled=True)
+    # a worker is one core: its chunk flies as one group, not one per numba thread (numba's
+    # thread count is the calling thread's own, so it is set in the task's thread)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        result = fly(cell.controller, winds, cell.turbulence, seed=seeds, batch=n,
+                     params=params, design=design, record=False, flare=spec.flare,
+                     faults=parse_faults(cell.fault), engine=cell.engine, aircraft=aircraft,
+                     compiled=True)
+    finally:
+        numba.set_num_threads(threads)
     columns = {"cell": [cell.label] * n, "controller": [cell.controller] * n,
                "wind": [cell.wind_text] * n, "turbulence": [cell.turbulence] * n,
                "fault": [cell.fault] * n, "engine": [cell.engine] * n,

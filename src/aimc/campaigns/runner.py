@@ -107,7 +107,9 @@ def plan(spec: CampaignSpec, finished: dict[str, np.ndarray], chunk: int):
 
 
 def _single_threaded() -> int:
-    """Run on each worker: numba's threads to one (cores are the workers'), the pid back."""
+    """Run on each worker: numba's threads to one (cores are the workers') in the thread this
+    runs in, the pid back (numba's count is per thread: each chunk sets its own,
+    :func:`~aimc.campaigns.chunk.fly_chunk`)."""
     import numba
 
     numba.set_num_threads(1)
