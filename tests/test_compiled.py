@@ -124,6 +124,38 @@ def test_a_batch_split_over_threads_is_the_whole_batch(design, threads):
     assert split.duration == max(h.duration for h in halves)
 
 
+@pytest.mark.skipif(__import__("numba").config.NUMBA_NUM_THREADS < 2,
+                    reason="needs two numba threads")
+def test_an_error_in_a_group_is_raised_as_the_whole_batch_raises_it(design, threads,
+                                                                    monkeypatch):
+    import aimc.autoland.landing as landing
+
+    N = landing.SPLIT_BATCH
+    args = dict(seed=1, batch=N, design=design, record=False, compiled=True, t_max=2.0)
+    threads(2)
+    calls = []
+
+    def failing(flight, compiled, until=None):
+        calls.append(flight.ac.batch)
+        if flight.ac.batch < N:  # a group: its message would number the group's members
+            raise FloatingPointError("batch member 3 of a group")
+        return run(flight, compiled, until)
+
+    run = landing._Flight.run
+    monkeypatch.setattr(landing._Flight, "run", failing)
+    flown = fly("aimc", (0.0, 0.0, 0.0), "light", **args)
+    assert calls[-1] == N  # flown again whole, in one thread
+    monkeypatch.setattr(landing._Flight, "run", run)
+    _same_landings(fly("aimc", (0.0, 0.0, 0.0), "light", **args), flown)
+
+    def broken(flight, compiled, until=None):  # every flight fails: the whole batch's error
+        raise FloatingPointError(f"batch member {flight.ac.batch - 1}")
+
+    monkeypatch.setattr(landing._Flight, "run", broken)
+    with pytest.raises(FloatingPointError, match=f"batch member {N - 1}$"):
+        fly("aimc", (0.0, 0.0, 0.0), "light", **args)
+
+
 def test_compiled_must_be_a_bool():
     with pytest.raises(TypeError, match="compiled"):
         fly(compiled="yes", t_max=0.1)

@@ -721,11 +721,14 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
                  runway=runway, record=record, periods=periods, engine=engine)
     compiled = compiled and engine == "aimc" and periods > 1
     groups = _groups(N) if compiled and not record else 1
-    if groups == 1:
-        flight = _Flight(wind=wind, seed=seed, N=N, **setup)
-        flight.run(compiled)
-        return flight.result(wind)
-    return _fly_groups(setup, wind, seed, N, groups)
+    if groups > 1:
+        try:
+            return _fly_groups(setup, wind, seed, N, groups)
+        except Exception:  # flown again whole below: its error names the batch's member
+            pass
+    flight = _Flight(wind=wind, seed=seed, N=N, **setup)
+    flight.run(compiled)
+    return flight.result(wind)
 
 
 #: From this many members a compiled batch without time series flies as one group per numba
@@ -749,7 +752,9 @@ def _fly_groups(setup: dict, wind: np.ndarray, seed, N: int, groups: int) -> Lan
     thread (the compiled loop releases the GIL), the result the whole batch's: a member's
     landing does not depend on the batch it flies in, and a group whose members all stopped
     before the others' flies on, as in the whole batch, until the last one stops (or
-    ``t_max``), so that its final states and the duration are the whole batch's too."""
+    ``t_max``), so that its final states and the duration are the whole batch's too. An error
+    in a group (whose messages would number the group's members) has :func:`fly` fly the batch
+    again in one thread, which raises it as a batch in one thread does."""
     seeds = member_seeds(seed, N)
     parts = np.array_split(np.arange(N), groups)
     flights = [_Flight(wind=wind[idx] if wind.ndim == 2 else wind,
