@@ -10,10 +10,10 @@ import tempfile
 import time
 from pathlib import Path
 
-import numba
 import numpy as np
 
 from aimc._jit import PARALLEL_BATCH
+from aimc._jit import threads as numba_threads
 from aimc.autoland import design_autopilot, fly
 from aimc.autoland.landing import initial_state
 from aimc.autoland.track import StandardTrack
@@ -74,9 +74,7 @@ def _timed_batch(seeds, design, threads: int, compiled: bool = True, size: int |
     batch flies as one group per thread: aimc.autoland.landing.SPLIT_BATCH), as one batch or
     in batches of ``size`` one after another, the touched-down count and the last batch's
     result."""
-    before = numba.get_num_threads()
-    numba.set_num_threads(threads)
-    try:
+    with numba_threads(threads):
         size = size or len(seeds)
         t0 = time.perf_counter()
         touched = 0
@@ -86,8 +84,6 @@ def _timed_batch(seeds, design, threads: int, compiled: bool = True, size: int |
                       compiled=compiled)
             touched += sum(m["touched_down"] for m in res.metrics)
         return time.perf_counter() - t0, touched, res
-    finally:
-        numba.set_num_threads(before)
 
 
 def run() -> list[dict]:

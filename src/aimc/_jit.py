@@ -17,7 +17,9 @@ from __future__ import annotations
 
 import math
 import types
+from contextlib import contextmanager
 
+import numba
 from numba import njit, vectorize
 
 #: Batches at least this large use the multi-threaded build.
@@ -52,6 +54,18 @@ class Kernel:
 def kernel(fn):
     """Decorator: compile ``fn`` as a :class:`Kernel`."""
     return Kernel(fn)
+
+
+@contextmanager
+def threads(n: int):
+    """numba's thread count ``n`` for the block, the caller's given back after it. numba keeps
+    the count per thread, so this acts on the calling thread only."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(n)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
 
 
 # -- elementwise functions shared by the object path and the compiled loop ---------------------

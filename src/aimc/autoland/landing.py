@@ -70,6 +70,7 @@ from ..uav.dynamics import (
     X_Q3,
     X_R,
     X_U,
+    X_V,
     X_W,
     check_quaternions,
     dcm,
@@ -191,7 +192,7 @@ def _touchdown_kernel(X, wind, gust, main, out):
         q0, q1, q2, q3 = X[i, X_Q0], X[i, X_Q1], X[i, X_Q2], X[i, X_Q3]
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = dcm(q0, q1, q2, q3)
         mx, my, mz = main[i, 0], main[i, 1], main[i, 2]
-        u, v, w = X[i, X_U], X[i, X_U + 1], X[i, X_W]
+        u, v, w = X[i, X_U], X[i, X_V], X[i, X_W]
         vn = r00 * u + r01 * v + r02 * w
         ve = r10 * u + r11 * v + r12 * w
         vd = r20 * u + r21 * v + r22 * w
@@ -757,15 +758,14 @@ def _fly_groups(setup: dict, wind: np.ndarray, seed, N: int, groups: int) -> Lan
     again in one thread, which raises it as a batch in one thread does."""
     seeds = member_seeds(seed, N)
     parts = np.array_split(np.arange(N), groups)
-    flights = [_Flight(wind=wind[idx] if wind.ndim == 2 else wind,
-                       seed=[int(v) for v in seeds[idx]], N=idx.size, **setup)
-               for idx in parts]
+    winds = [wind[idx] if wind.ndim == 2 else wind for idx in parts]
+    flights = [_Flight(wind=w, seed=[int(v) for v in seeds[idx]], N=idx.size, **setup)
+               for w, idx in zip(winds, parts, strict=True)]
     with ThreadPoolExecutor(max_workers=numba.get_num_threads()) as pool:
         list(pool.map(lambda f: f.run(True), flights))
         last = max(f.flown for f in flights)
         list(pool.map(lambda f: f.run(True, until=last), flights))
-    results = [f.result(wind[idx] if wind.ndim == 2 else wind)
-               for f, idx in zip(flights, parts, strict=True)]
+    results = [f.result(w) for f, w in zip(flights, winds, strict=True)]
     first = results[0]
     return LandingResult(metrics=[m for r in results for m in r.metrics],
                          final_state=np.concatenate([r.final_state for r in results]),
@@ -783,7 +783,7 @@ class _Flight:
                  sensor_noise, faults, aimc_options, flare, anti_windup, runway, record,
                  periods, engine, wind, seed, N):
         self.design, self.controller, self.sub, self.periods = design, controller, sub, periods
-        self.record, self.flown, self.stopped = record, 0, False
+        self.flown, self.stopped = 0, False
         h = design.dt / sub
         air = Wind(wind, turbulence, seed=seed, batch=N)
         if engine == "aimc":
@@ -833,6 +833,6 @@ class _Flight:
         if rec is not None:
             result.series = rec.arrays()
             result.t = np.arange(1, len(result.series["north"]) + 1) * self.design.dt
-        if self.controller == "aimc" and self.record:
+        if self.controller == "aimc" and rec is not None:
             result.series["supervisor"] = ap.inner.summary()
         return result

@@ -12,11 +12,10 @@ from __future__ import annotations
 
 import hashlib
 
-import numba
 import numpy as np
 import pyarrow as pa
 
-from .._jit import PARALLEL_BATCH
+from .._jit import PARALLEL_BATCH, threads
 from ..autoland import design_autopilot, fly
 from ..autoland.landing import default_design
 from ..uav.faults import parse_faults
@@ -65,15 +64,11 @@ def fly_chunk(spec: CampaignSpec, cell: Cell, landings) -> pa.Table:
     params, design, aircraft = _design(spec, cell.engine)
     # a worker is one core: its chunk flies as one group, not one per numba thread (numba's
     # thread count is the calling thread's own, so it is set in the task's thread)
-    threads = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
+    with threads(1):
         result = fly(cell.controller, winds, cell.turbulence, seed=seeds, batch=n,
                      params=params, design=design, record=False, flare=spec.flare,
                      faults=parse_faults(cell.fault), engine=cell.engine, aircraft=aircraft,
                      compiled=True)
-    finally:
-        numba.set_num_threads(threads)
     columns = {"cell": [cell.label] * n, "controller": [cell.controller] * n,
                "wind": [cell.wind_text] * n, "turbulence": [cell.turbulence] * n,
                "fault": [cell.fault] * n, "engine": [cell.engine] * n,
