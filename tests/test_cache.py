@@ -1,8 +1,12 @@
 """numba's on-disk cache dropped when the package's sources change (:mod:`aimc._cache`), on a
 throw-away tree: the files deleted and kept are checked on the file system, the stamp against
-a SHA-256 computed here."""
+a SHA-256 computed here, and where the cache lives under ``NUMBA_CACHE_DIR`` against where
+numba itself writes it."""
 
 import hashlib
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 from aimc import _cache
@@ -61,12 +65,52 @@ def test_a_tree_that_cannot_be_written_is_left_as_it_is(tmp_path, monkeypatch):
     assert all(f.exists() for f in files.values())
 
 
-def test_a_cache_moved_out_of_the_tree_is_not_touched(monkeypatch):
+def test_check_clears_the_cache_where_numba_keeps_it(monkeypatch):
+    from numba.core import config
+
     calls = []
-    monkeypatch.setattr(_cache, "invalidate_stale", calls.append)
-    monkeypatch.setenv("NUMBA_CACHE_DIR", "/somewhere/else")
+    monkeypatch.setattr(_cache, "invalidate_stale", lambda *a: calls.append(a))
+    monkeypatch.setattr(config, "CACHE_DIR", "/somewhere/else")
     _cache.check()
-    assert calls == []
-    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    root = Path(_cache.__file__).parent
+    assert calls == [(root, Path("/somewhere/else"))]
+    monkeypatch.setattr(config, "CACHE_DIR", "")
     _cache.check()
-    assert calls == [Path(_cache.__file__).parent]
+    assert calls[1] == (root, None)
+
+
+def test_a_cache_under_numba_cache_dir_goes_when_a_source_changes(tmp_path):
+    pkg, cache = tmp_path / "pkg", tmp_path / "cache"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "a.py").write_text("x = 1\n")
+    (pkg / "sub" / "b.py").write_text("y = 2\n")
+    ours = [_cache.cache_folder(cache, pkg) / "a.f-3.py311.nbi",
+            _cache.cache_folder(cache, pkg / "sub") / "b.g-1.py311.1.nbc"]
+    theirs = cache / "other_0123456789abcdef" / "c.h-1.py311.nbi"  # another package's
+    for f in (*ours, theirs):
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_bytes(b"cached")
+    assert _cache.invalidate_stale(pkg, cache) == 2
+    assert not any(f.exists() for f in ours) and theirs.exists()
+    stamp = _cache.cache_folder(cache, pkg) / _cache.STAMP
+    assert stamp.read_text().strip() == _cache.sources_digest(pkg)
+    assert not (pkg / "__pycache__").exists()  # nothing written into the tree
+    ours[0].write_bytes(b"cached")
+    assert _cache.invalidate_stale(pkg, cache) == 0 and ours[0].exists()
+    (pkg / "sub" / "b.py").write_text("y = 3\n")
+    assert _cache.invalidate_stale(pkg, cache) == 1
+    assert not ours[0].exists() and theirs.exists()
+
+
+def test_the_cache_folder_is_where_numba_writes_the_cache(tmp_path):
+    # the ground truth: numba itself, in a fresh interpreter, caching a function of a module
+    # in a folder of our making under a NUMBA_CACHE_DIR of our making
+    mod, cache = tmp_path / "mod", tmp_path / "cache"
+    mod.mkdir()
+    (mod / "m.py").write_text("from numba import njit\n\n\n@njit(cache=True)\n"
+                              "def f(x):\n    return x + 1\n")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    subprocess.run([sys.executable, "-c", "import m; assert m.f(1) == 2"], cwd=mod, env=env,
+                   check=True, timeout=300)
+    written = {p.parent for p in cache.rglob("*.nbi")}
+    assert written == {_cache.cache_folder(cache, mod)}
