@@ -310,8 +310,27 @@ def test_fly_rejects_bad_arguments(design):
         fly("aimc", wind=(np.nan, 0.0, 0.0), design=design)
     with pytest.raises(ValueError, match="batch"):
         fly("aimc", batch=0, design=design)
-    with pytest.raises(ValueError, match="t_max must be > 0"):
+    with pytest.raises(ValueError, match=r"t_max must lie in \(0.0, 3600.0\]"):
         fly("aimc", t_max=-1.0, design=design)
+    with pytest.raises(ValueError, match=r"t_max must lie in \(0.0, 3600.0\]"):
+        fly("aimc", t_max=1e300, design=design)  # a time the recorder could not hold
+    with pytest.raises(ValueError, match=r"wind must be at most 150 m/s"):
+        fly("aimc", wind=(1e6, 0.0, 0.0), design=design)  # named wind, not the Wind's mean
+    with pytest.raises(ValueError, match=r"batch must be at most 1,000,000"):
+        fly("aimc", batch=10**9, design=design)
+    # the integration step divides the control period (0.02 s) into 1 to 1,000 steps
+    with pytest.raises(ValueError, match=r"dt must lie in \[2e-05, 0.02\]; got 0.5"):
+        fly("aimc", dt=0.5, design=design)
+    with pytest.raises(ValueError, match=r"dt must lie in \[2e-05, 0.02\]; got 1e-06"):
+        fly("aimc", dt=1e-6, design=design)
+    for kwargs, name in ((dict(track="x"), "track must be a StandardTrack"),
+                         (dict(design="x"), "design must be an AutopilotDesign"),
+                         (dict(aimc_options="x"), "aimc_options must be a dict"),
+                         (dict(record="no"), "record must be True or False"),
+                         (dict(sensor_noise=1), "sensor_noise must be True or False"),
+                         (dict(anti_windup="yes"), "anti_windup must be True or False")):
+        with pytest.raises(TypeError, match=name):
+            fly("aimc", **{"design": design, **kwargs})
 
 
 def test_pid_baseline_lands_too(design):

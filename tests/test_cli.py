@@ -279,3 +279,101 @@ def test_the_fault_kinds_in_the_help_are_the_library_s():
     from aimc.uav.faults import KINDS
 
     assert FAULT_KINDS == tuple(KINDS)
+
+
+def _no_flying(monkeypatch):
+    """``fly`` and the fault study replaced by recorders: the tests below are about what the
+    command line refuses or passes on, before anything flies."""
+    calls = []
+
+    def refuse(*args, **kwargs):
+        calls.append((args, kwargs))
+        raise AssertionError("flew")
+
+    monkeypatch.setattr(aimc.autoland, "fly", refuse)
+    from aimc.experiments import fault_study
+
+    monkeypatch.setattr(fault_study, "run", refuse)
+    return calls
+
+
+def test_faults_joined_by_plus_fly_together_in_one_landing(capsys):
+    assert main(["landing", "--fault", "elevator=0.5@h=30+gyro-bias=0.01@t=40",
+                 "--fault", "altimeter-bias=0.2@t=0", "--json"]) == 0
+    out = strict_json(capsys.readouterr().out)
+    assert [f["fault"] for f in out["faults"]] == ["elevator=0.5@h=30", "gyro-bias=0.01@t=40",
+                                                  "altimeter-bias=0.2@t=0"]
+    assert all(math.isfinite(f["time"]) for f in out["faults"])
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["landing", "--fault", "elevator=100@t=0", "--fault", "elevator=100@t=0"],
+     "argument --fault: faults elevator=100@t=0 + elevator=100@t=0: together they make "
+     "elevator 10000"),
+    (["landing", "--fault", "mass=-150@t=0+mass=-40@h=20"],
+     "argument --fault: faults: the mass changes leave 10 kg of the 200 kg aircraft"),
+    (["landing", "--fault", "mass=1e6@t=0"], "argument --fault: faults: the mass changes make"),
+    (["landing", "--fault", "none"], "argument --fault: expected a fault"),
+    (["faults", "--fault", "gyro-bias=0@t=0", "--fault", "gyro-bias=0@t=0"],
+     "argument --fault: gyro-bias=0@t=0 given twice"),
+    (["faults", "--fault", "gyro-bias=0@t=0", "--fault", "mass=-200@h=30"],
+     "argument --fault: faults: the mass changes leave 0 kg"),
+    (["landing", "--wind", "-25,0,0"],
+     "argument --wind: the aircraft cannot start the approach trimmed in -25,0,0: no trim"),
+    (["landing", "--seed", "\uff13"], "argument --seed: must be an integer"),
+    (["landing", "--seed", "1_000"], "argument --seed: must be an integer"),
+    (["landing", "--wind", "1_0,0,0"], "argument --wind: must be N,E,D"),
+    (["aircraft", "--export-jsbsim", "x", "--name", "a" * 65],
+     "argument --name: must be a simple identifier (ASCII letters, digits and underscores, "
+     "not starting with a digit) of at most 64 characters"),
+])
+def test_what_cannot_fly_is_refused_naming_the_option_before_any_work(
+        argv, message, capsys, monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    calls = _no_flying(monkeypatch)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1, err
+    assert calls == [] and list(tmp_path.iterdir()) == []
+
+
+def test_params_that_load_badly_or_do_not_trim_name_params(capsys, tmp_path):
+    from importlib import resources
+
+    empty = tmp_path / "empty.toml"
+    empty.write_text("[mass]\n")
+    assert main(["aircraft", "--params", str(empty)]) == 2
+    assert "aimc aircraft: error: argument --params: missing key [mass] mass" in \
+        capsys.readouterr().err
+    # inside the loader's ranges, but a milligram aircraft has no oscillatory short period
+    light = tmp_path / "light.toml"
+    shipped = resources.files("aimc.data").joinpath("uav200.toml").read_text()
+    assert "mass = 200.0 " in shipped
+    light.write_text(shipped.replace("mass = 200.0 ", "mass = 0.001 ", 1))
+    assert main(["aircraft", "--params", str(light)]) == 2
+    assert ("argument --params: the aircraft loads but its trim or linear model fails"
+            in capsys.readouterr().err)
+
+
+def test_rls_demo_says_when_it_did_not_converge(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["rls-demo", "--steps", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "not converged within the steps run" in out and "step None" not in out
+
+
+def test_a_failed_run_removes_the_out_folders_it_made_even_with_a_lock_left(tmp_path):
+    from aimc.cli import out_dir
+
+    out = out_dir(str(tmp_path / "new" / "run"))
+    out.prepare()
+    (out.path / ".lock").write_text("")  # a campaign run's lock, its run over
+    out.rollback()
+    assert list(tmp_path.iterdir()) == []
+    # a folder with anything else in it is kept, and its parents with it
+    out = out_dir(str(tmp_path / "new" / "run"))
+    out.prepare()
+    (out.path / ".lock").write_text("")
+    (out.path / "campaign.json").write_text("{}")
+    out.rollback()
+    assert sorted(p.name for p in out.path.iterdir()) == [".lock", "campaign.json"]

@@ -325,3 +325,18 @@ def test_the_engines_are_the_library_s():
     from aimc.autoland.landing import ENGINES
 
     assert aimc.cli.ENGINES == ENGINES
+
+
+def test_an_aircraft_file_jsbsim_cannot_parse_is_exit_2_naming_it(tmp_path):
+    # not a stand-in: JSBSim itself reads the file and refuses it
+    (tmp_path / "aircraft" / "foo").mkdir(parents=True)
+    (tmp_path / "aircraft" / "foo" / "foo.xml").write_text("garbage")
+    code, _, err = run(["landing", "--engine", "jsbsim", "--aircraft", str(tmp_path)])
+    assert code == 2
+    line = error_line(err, "JSBSim could not load 'foo'", str(tmp_path), "XML parse error")
+    assert "internal error" not in line
+
+
+def test_fly_names_an_aircraft_that_is_not_a_name_or_a_directory():
+    with pytest.raises(TypeError, match="aircraft must be a JSBSim model's name, a directory"):
+        aimc.autoland.fly(engine="jsbsim", aircraft=123)

@@ -8,6 +8,7 @@ longitudinal linearisation through python-control."""
 import inspect
 import json
 import math
+import re
 
 import control
 import numpy as np
@@ -47,6 +48,7 @@ from aimc.uav.faults import (
     Icing,
     MassChange,
     check_faults,
+    check_mass_changes,
     parse_fault,
     parse_faults,
 )
@@ -656,7 +658,7 @@ def test_a_trigger_out_of_range_is_refused_naming_it(trigger, value, error):
 
 
 def test_the_aircraft_refuses_mass_changes_leaving_less_than_a_tenth():
-    with pytest.raises(ValueError, match=r"leave 19 kg of the 200 kg aircraft.*a tenth"):
+    with pytest.raises(ValueError, match=r"leave 19 kg of the 200 kg aircraft.*at least 0.1"):
         Aircraft(PARAMS, faults=[MassChange(-181.0, at_time=1.0)])
     with pytest.raises(ValueError, match=r"leave 10 kg of the 200 kg"):  # together
         Aircraft(PARAMS, faults=[MassChange(-100.0, at_time=1.0),
@@ -665,7 +667,43 @@ def test_the_aircraft_refuses_mass_changes_leaving_less_than_a_tenth():
     ac = Aircraft(PARAMS, dt=0.002, faults=[MassChange(-180.0, at_time=0.0)])
     ac.reset(LEVEL.state)
     assert ac.P[0, P_MASS] == pytest.approx(20.0, rel=1e-14)
-    Aircraft(PARAMS, faults=[MassChange(500.0, at_time=1.0)])  # an addition: no limit
+    # additions: up to ten times the mass, however many
+    Aircraft(PARAMS, faults=[MassChange(1800.0, at_time=1.0)])
+    with pytest.raises(ValueError, match=r"make the 200 kg aircraft 2001 kg.*at most 10 times"):
+        Aircraft(PARAMS, faults=[MassChange(1000.0, at_time=1.0),
+                                 MassChange(801.0, at_height=10.0)])
+
+
+@pytest.mark.parametrize(("specs", "combined"), [
+    # the factors multiply, the shifts, severities and biases add (docs/faults.md)
+    (["elevator=100@t=0", "elevator=2@h=10"], "elevator 200 (the product"),
+    (["elevator-rate=20@t=0", "elevator-rate=20@t=1"], "elevator-rate 400 (the product"),
+    (["cg=0.3@t=0", "cg=0.25@h=20"], "cg 0.55 (the sum"),
+    (["icing=0.6@t=0", "icing=0.5@t=5"], "icing 1.1 (the sum"),
+    (["gyro-bias=0.6@t=0", "gyro-bias=0.5@t=5"], "gyro-bias 1.1 (the sum"),
+    (["altimeter-bias=-60@t=0", "altimeter-bias=-50@t=5"], "altimeter-bias -110 (the sum")])
+def test_faults_of_one_kind_are_refused_when_together_they_leave_its_range(specs, combined):
+    faults = [parse_fault(s) for s in specs]
+    with pytest.raises(ValueError, match=re.escape(f"together they make {combined}")):
+        check_faults(faults)
+    with pytest.raises(ValueError, match="together they make"):
+        Aircraft(PARAMS, faults=faults)
+    # each alone, and together ones that stay in range, are flown
+    for f in faults:
+        assert check_faults([f]) == (f,)
+    ok = [parse_fault("elevator=100@t=0"), parse_fault("elevator=0.01@h=10"),
+          parse_fault("cg=0.5@t=0"), parse_fault("cg=-0.5@t=1"),
+          parse_fault("engine=0.5@t=0"), parse_fault("engine=0@t=1"),
+          parse_fault("gyro-dropout=900@t=0"), parse_fault("gyro-dropout=900@t=1")]
+    assert check_faults(ok) == tuple(ok)
+
+
+def test_the_mass_range_of_the_mass_changes_by_hand():
+    changes = [MassChange(-50.0, at_time=1.0), MassChange(30.0, at_height=20.0),
+               MassChange(-20.0, at_time=5.0), MassChange(100.0, at_time=9.0)]
+    # every release and no addition: 200 - 70; every addition and no release: 200 + 130
+    assert check_mass_changes(changes, 200.0) == (130.0 / 200.0, 330.0 / 200.0)
+    assert check_mass_changes([GyroBias(0.01, at_time=1.0)], 200.0) == (1.0, 1.0)
 
 
 def test_check_faults_refuses_what_is_not_a_list_of_faults():

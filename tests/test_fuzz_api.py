@@ -465,7 +465,7 @@ FOUND = [
      "delay must be a real number"),
     (lambda: design_imc(NOMINAL, 2.0, n=650), ValueError, r"\(λs \+ 1\)\^n with lam=2 and n=650"),
     (lambda: design_imc_discrete(NOMINAL.discretize(DT), 2.0, n=1245), ValueError,
-     r"lam=2 .* and n=1245 has coefficients beyond the float range"),
+     r"n must be a filter order from 1 to 100; got 1245"),  # once past the float range
     (lambda: design_imc(FOPTD(1e300, 7.0, 1e300), 1e300), ValueError,
      r"Q = Gm-\^-1 f with lam=1e\+300"),
     (lambda: FOPTD(8102432334.0, 4.5e-299, 1.0), ValueError,
@@ -614,6 +614,51 @@ def test_check_faults_refuses_what_is_not_a_fault(faults):
 def test_check_faults_names_faults_for_a_number():
     with pytest.raises(TypeError, match="faults"):
         check_faults(1.0)
+
+
+#: How a kind's values compose once every fault of it has triggered (docs/faults.md).
+COMPOSED = {"elevator": math.prod, "elevator-rate": math.prod, "engine": math.prod,
+            "cg": math.fsum, "icing": math.fsum, "gyro-bias": math.fsum,
+            "altimeter-bias": math.fsum}
+
+
+@FUZZ
+@given(kind=st.sampled_from(sorted(COMPOSED)), data=st.data())
+def test_faults_of_one_kind_compose_within_its_range_or_are_refused(kind, data):
+    cls = KINDS[kind]
+    one = cls(FAULT_VALUES[kind], at_time=0.0)  # the kind's range, as its own check says
+    values = data.draw(st.lists(st.floats(-100.0, 100.0).filter(one._valid), min_size=1,
+                                max_size=4), label="values")
+    faults = [cls(v, at_time=float(i)) for i, v in enumerate(values)]
+    combined = COMPOSED[kind](values)
+    try:
+        assert check_faults(faults) == tuple(faults)
+    except ValueError as exc:
+        assert len(values) > 1 and not one._valid(combined), exc
+        assert "together they make" in str(exc) and kind in str(exc)
+    else:
+        assert len(values) == 1 or one._valid(combined)
+
+
+@FUZZ
+@given(changes=st.lists(st.one_of(NUMBERS, st.floats(-1e4, 1e4)), max_size=4),
+       mass=st.one_of(st.floats(1e-3, 1e6), st.sampled_from([200.0, 1.0])))
+def test_check_mass_changes_fuzzed(changes, mass):
+    from aimc.uav.faults import MassChange, check_mass_changes
+
+    try:
+        faults = [MassChange(v, at_time=1.0) for v in changes]
+    except (TypeError, ValueError):
+        return  # not a mass change (a non-finite number, say): its constructor's to refuse
+    lo = (mass + math.fsum(min(v, 0.0) for v in changes)) / mass
+    hi = (mass + math.fsum(max(v, 0.0) for v in changes)) / mass
+    try:
+        assert check_mass_changes(faults, mass) == pytest.approx((lo, hi), rel=1e-12)
+    except ValueError as exc:
+        assert lo < 0.1 or hi > 10.0, exc
+        assert "mass changes" in str(exc)
+    else:
+        assert 0.1 <= lo and hi <= 10.0
 
 
 # -- campaigns -------------------------------------------------------------------------------

@@ -8,6 +8,7 @@ part tests each rule on its own; the second fuzzes every command's options with 
 """
 
 import contextlib
+import functools
 import io
 import json
 import math
@@ -448,6 +449,10 @@ JUNK = st.one_of(
 
 
 def _float_or_none(text: str):
+    """What float() reads, in ASCII without underscores (the CLI's numbers are decimal, as
+    docs/cli.md writes them; float() also reads other scripts' digits and 1_000)."""
+    if not text.isascii() or "_" in text:
+        return None
     try:
         return float(text)
     except ValueError:
@@ -455,8 +460,19 @@ def _float_or_none(text: str):
 
 
 def _int_or_none(text: str):
+    """What int() reads, in ASCII without underscores (as :func:`_float_or_none`)."""
+    if not text.isascii() or "_" in text:
+        return None
     try:
         return int(text)
+    except ValueError:
+        return None
+
+
+def _library_float(text: str):
+    """What float() reads: the fault grammar's numbers (:func:`aimc.uav.faults.parse_fault`)."""
+    try:
+        return float(text)
     except ValueError:
         return None
 
@@ -551,18 +567,57 @@ FAULT_RANGES = {"elevator": (0.0, 100.0, False), "elevator-rate": (0.0, 100.0, F
                 "altimeter-dropout": (0.0, 1000.0, False)}
 
 
-def _fault_ok(text: str) -> bool:
+def _one_fault(text: str):
+    """(kind, value) of one ``KIND=VALUE@t=S|@h=M`` inside its kind's and its trigger's range,
+    else None."""
     what, at_sign, trigger = text.strip().partition("@")
     kind, eq, value = what.partition("=")
     when, eq2, at = trigger.partition("=")
     if not (at_sign and eq and eq2) or kind.strip() not in FAULT_RANGES \
             or when.strip() not in ("t", "h"):
-        return False
+        return None
     low, high, closed = FAULT_RANGES[kind.strip()]
-    v, a = _float_or_none(value), _float_or_none(at)
-    return (v is not None and a is not None and math.isfinite(v)
-            and (low <= v if closed else low < v) and v <= high
-            and 0.0 <= a <= (1e5 if when.strip() == "t" else 2e4))
+    v, a = _library_float(value), _library_float(at)
+    ok = (v is not None and a is not None and math.isfinite(v)
+          and (low <= v if closed else low < v) and v <= high
+          and 0.0 <= a <= (1e5 if when.strip() == "t" else 2e4))
+    return (kind.strip(), v) if ok else None
+
+
+def _faults_of(text: str):
+    """The (kind, value) pairs of a --fault value (faults joined by + before a kind), or None
+    if one of them is not a fault."""
+    parts = [_one_fault(p) for p in re.split(r"\+(?=[a-z])", text.strip())]
+    return None if any(p is None for p in parts) else parts
+
+
+#: How one kind's faults compose (docs/faults.md): their values multiply or add, and the
+#: result must lie in the kind's range; the mass changes must leave between a tenth and ten
+#: times the shipped aircraft's 200 kg.
+COMPOSE = {"elevator": math.prod, "elevator-rate": math.prod, "engine": math.prod,
+           "cg": math.fsum, "icing": math.fsum, "gyro-bias": math.fsum,
+           "altimeter-bias": math.fsum}
+SHIPPED_MASS = 200.0
+
+
+def _composes(pairs) -> bool:
+    """Whether the faults (kind, value) of one flight may fly together."""
+    for kind, combine in COMPOSE.items():
+        values = [v for k, v in pairs if k == kind]
+        if len(values) > 1:
+            low, high, closed = FAULT_RANGES[kind]
+            x = combine(values)
+            if not ((low <= x if closed else low < x) and x <= high):
+                return False
+    dm = [v for k, v in pairs if k == "mass"]
+    lightest = SHIPPED_MASS + math.fsum(min(v, 0.0) for v in dm)
+    heaviest = SHIPPED_MASS + math.fsum(max(v, 0.0) for v in dm)
+    return lightest >= 0.1 * SHIPPED_MASS and heaviest <= 10.0 * SHIPPED_MASS
+
+
+def _fault_ok(text: str) -> bool:
+    pairs = _faults_of(text)
+    return pairs is not None and _composes(pairs)
 
 
 _FAULT_VALID = st.sampled_from(list(FAULT_RANGES)).flatmap(
@@ -623,7 +678,9 @@ def _value(argv: list[str], option: str):
 def _landing_verdict(argv: list[str]):
     """The option ``aimc landing`` refuses once every value has parsed (None: none), in the
     order docs/cli.md gives: --aircraft without --engine jsbsim; --engine jsbsim without the
-    jsbsim package; an --aircraft that names nothing; an airframe --fault with JSBSim."""
+    jsbsim package; an --aircraft that names nothing; an airframe --fault with JSBSim; faults
+    that do not compose (every --fault of the flight together); on our engine a --wind the
+    aircraft cannot trim in."""
     engine = (_value(argv, "--engine") or "aimc").strip()
     aircraft = _value(argv, "--aircraft")
     faults = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--fault"]
@@ -633,10 +690,31 @@ def _landing_verdict(argv: list[str]):
         return "--engine"
     if aircraft is not None and not _aircraft_ok(aircraft):
         return "--aircraft"
-    kinds = [f.strip().partition("@")[0].partition("=")[0].strip() for f in faults]
-    if engine == "jsbsim" and any(k not in SENSOR_FAULTS for k in kinds):
+    pairs = [p for f in faults for p in _faults_of(f)]
+    if engine == "jsbsim" and any(k not in SENSOR_FAULTS for k, _ in pairs):
         return "--fault"
+    if not _composes(pairs):
+        return "--fault"
+    wind = _value(argv, "--wind")
+    if engine == "aimc" and not _trims(tuple(_float_or_none(w) for w in wind.split(","))
+                                       if wind is not None else (0.0, 0.0, 0.0)):
+        return "--wind"
     return None
+
+
+@functools.cache
+def _trims(wind) -> bool:
+    """Whether the shipped aircraft trims for the approach in ``wind`` (the library's trim:
+    what it can fly is its to say; the CLI's part is to ask before flying and name --wind)."""
+    from aimc.autoland.landing import initial_state
+    from aimc.autoland.track import StandardTrack
+    from aimc.uav.params import load_params
+
+    try:
+        initial_state(load_params(), wind, StandardTrack())
+    except (ValueError, RuntimeError):
+        return False
+    return True
 
 
 #: --export-jsbsim: (folder under the example's, accepted); the export refuses an existing

@@ -98,18 +98,26 @@ def _print_json(obj) -> None:
 # -- option types: each parses one command-line string or raises ArgumentTypeError -------------
 
 
+#: A number as the docs write one: decimal ASCII digits, a sign, a point and an exponent (or
+#: inf and nan, which the ranges then refuse); Python's float() and int() also read other
+#: scripts' digits and underscores between digits.
+_DECIMAL = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|[+-]?(inf|infinity|nan)",
+                      re.IGNORECASE | re.ASCII)
+_INTEGER = re.compile(r"[+-]?\d+", re.ASCII)
+
+
 def _number(text: str) -> float:
-    try:
-        return float(text.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number; got {text.strip()!r}") from None
+    t = text.strip()
+    if not _DECIMAL.fullmatch(t):
+        raise argparse.ArgumentTypeError(f"expected a number; got {t!r}")
+    return float(t)
 
 
 def _integer(text: str, what: str) -> int:
-    try:
-        return int(text.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be {what}; got {text.strip()!r}") from None
+    t = text.strip()
+    if not _INTEGER.fullmatch(t):
+        raise argparse.ArgumentTypeError(f"must be {what}; got {t!r}")
+    return int(t)
 
 
 def int_range(low: int, high: int, what: str | None = None) -> Callable[[str], int]:
@@ -149,23 +157,27 @@ def wind(text: str) -> tuple[float, float, float]:
     form = f"N,E,D: three numbers in m/s, each from {-MAX_WIND:g} to {MAX_WIND:g}"
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(f"must be {form}; got {text.strip()!r}")
-    try:
-        values = tuple(float(p) for p in parts)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be {form}; got {text.strip()!r}") from None
+    if not all(_DECIMAL.fullmatch(p.strip()) for p in parts):
+        raise argparse.ArgumentTypeError(f"must be {form}; got {text.strip()!r}")
+    values = tuple(float(p) for p in parts)
     if not all(-MAX_WIND <= v <= MAX_WIND for v in values):
         raise argparse.ArgumentTypeError(f"must be {form}; got {text.strip()!r}")
     return values
 
 
-def fault_spec(text: str):
-    """``KIND=VALUE@t=SECONDS`` or ``KIND=VALUE@h=METRES`` (:func:`aimc.uav.faults.parse_fault`)."""
-    from .uav.faults import parse_fault
+def fault_spec(text: str) -> tuple:
+    """``KIND=VALUE@t=SECONDS`` or ``KIND=VALUE@h=METRES``, several joined by ``+``
+    (:func:`aimc.uav.faults.parse_faults`): a tuple of faults."""
+    from .uav.faults import parse_faults
 
     try:
-        return parse_fault(text)
+        faults = tuple(parse_faults(text))
     except (ValueError, TypeError) as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+    if not faults:
+        raise argparse.ArgumentTypeError(f"expected a fault, e.g. elevator=0.5@h=30; got "
+                                         f"{text!r}")
+    return faults
 
 
 def choice(text: str) -> str:
@@ -220,10 +232,15 @@ class OutDir:
                                f"{_reason(exc)}") from None
 
     def rollback(self) -> None:
-        """Remove the directories :meth:`prepare` created, deepest first, if still empty."""
+        """Remove the directories :meth:`prepare` created, deepest first, if still empty (a
+        campaign's lock file, ``.lock``, alone counts as empty: the run that held it has
+        ended)."""
         while self._created:
+            folder = self._created.pop()
             try:
-                self._created.pop().rmdir()
+                if [p.name for p in folder.iterdir()] == [".lock"]:
+                    (folder / ".lock").unlink()
+                folder.rmdir()
             except OSError:
                 break  # not empty: something was written; keep it and its parents
 
@@ -286,9 +303,12 @@ export_directory.__name__ = "directory"
 def jsbsim_name(text: str) -> str:
     """``--name``: a simple identifier (ASCII letters, digits and underscores, not starting with
     a digit), the exported aircraft's folder and file name."""
-    if not JSBSIM_NAME.fullmatch(text):
+    from .jsbsim.export import MAX_NAME
+
+    if not JSBSIM_NAME.fullmatch(text) or len(text) > MAX_NAME:
         raise argparse.ArgumentTypeError(f"must be a simple identifier (ASCII letters, digits and "
-                                         f"underscores, not starting with a digit); got {text!r}")
+                                         f"underscores, not starting with a digit) of at most "
+                                         f"{MAX_NAME} characters; got {text!r}")
     return text
 
 
@@ -469,8 +489,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "as the paper's PIs do")
     la.add_argument("--fault", type=fault_spec, action="append", default=[],
                     metavar="KIND=VALUE@t=S|@h=M",
-                    help="an in-flight fault at a time (s) or a height (m), repeatable, e.g. "
-                         "elevator=0.5@h=30; kinds: " + ", ".join(FAULT_KINDS)
+                    help="an in-flight fault at a time (s) or a height (m), repeatable or "
+                         "joined by +, e.g. elevator=0.5@h=30; kinds: " + ", ".join(FAULT_KINDS)
                          + " (with --engine jsbsim the sensor faults only: the gyro-* and "
                            "altimeter-* kinds)")
     la.add_argument("--engine", type=choice, choices=ENGINES, default="aimc",
@@ -491,7 +511,8 @@ def build_parser() -> argparse.ArgumentParser:
                                       "elevator=0.5@h=30 (default 1000)")
     fa.add_argument("--fault", type=fault_spec, action="append", default=[],
                     metavar="KIND=VALUE@t=S|@h=M",
-                    help="study these faults instead of the default ten, repeatable")
+                    help="study these faults instead of the default ten, repeatable: one "
+                         "cell each (faults joined by + fly together)")
     fa.add_argument("--seed", type=seed, default=1, metavar="N",
                     help=f"seed of the first landing of every cell, {seed_help} (default 1)")
     fa.add_argument("--out", type=out_dir, metavar="DIR",
@@ -548,13 +569,64 @@ def _check_combinations(args) -> None:
     if getattr(args, "name", None) is not None and args.export_jsbsim is None:
         raise CommandError("argument --name: only with --export-jsbsim (it names the exported "
                            "JSBSim aircraft)")
+    if getattr(args, "fault", None) is not None:
+        if args.command == "landing":  # one flight: the faults of every --fault together
+            args.fault = [f for cell in args.fault for f in cell]
     if getattr(args, "engine", None) is not None:
         _check_engine(args)
+    if getattr(args, "fault", None) is not None:
+        _check_faults(args)
+    if getattr(args, "engine", None) == "aimc":
+        _check_wind(args.wind)
     if getattr(args, "default_out", None) and args.out is None and not args.json:
         try:
             args.out = out_dir(args.default_out)
         except argparse.ArgumentTypeError as exc:
             raise CommandError(f"argument --out (default {args.default_out}): {exc}") from None
+
+
+def _check_faults(args) -> None:
+    """``--fault``: for ``aimc landing`` the faults of every ``--fault`` together (flattened
+    into one list by :func:`_check_combinations`), for ``aimc faults`` one study cell each,
+    none given twice; either way what the faults of one flight do together
+    (:func:`aimc.uav.faults.check_faults`: the composed factors, shifts and biases within their
+    kinds' ranges; :func:`~aimc.uav.faults.check_mass_changes` on the shipped aircraft) before
+    anything flies."""
+    from .uav.faults import check_faults, check_mass_changes
+    from .uav.params import load_params
+
+    if args.command == "faults":
+        cells = [tuple(c) for c in args.fault]
+        specs = ["+".join(f.spec for f in c) for c in cells]
+        twice = sorted({x for x in specs if specs.count(x) > 1})
+        if twice:
+            raise CommandError(f"argument --fault: {', '.join(twice)} given twice (each "
+                               f"--fault is one cell of the study)")
+    else:
+        cells = [tuple(args.fault)]
+    mass = None
+    for cell in cells:
+        try:
+            check_faults(cell)
+            if any(f.kind == "mass" for f in cell):
+                mass = mass or load_params().mass
+                check_mass_changes(cell, mass)
+        except ValueError as exc:
+            raise CommandError(f"argument --fault: {exc}") from None
+
+
+def _check_wind(wind) -> None:
+    """``aimc landing``'s ``--wind`` on our engine: one the shipped aircraft can start the
+    approach trimmed in (a strong tailwind needs more than full power on the 45 m/s track)."""
+    from .autoland.landing import initial_state
+    from .autoland.track import StandardTrack
+    from .uav.params import load_params
+
+    try:
+        initial_state(load_params(), wind, StandardTrack())
+    except (ValueError, RuntimeError) as exc:
+        raise CommandError(f"argument --wind: the aircraft cannot start the approach trimmed "
+                           f"in {','.join(f'{w:g}' for w in wind)}: {exc}") from None
 
 
 def _check_engine(args) -> None:
@@ -670,7 +742,9 @@ def cmd_rls_demo(args) -> int:
     else:
         print(f"true θ:        {result['theta_true']}")
         print(f"estimated θ:   {[round(x, 4) for x in result['theta_final']]}")
-        print(f"converged at step {result['converged_step']} (paper: about 7)")
+        step = result["converged_step"]
+        print(f"converged at step {step} (paper: about 7)" if step is not None else
+              "not converged within the steps run (paper: about 7)")
         if "theta_final_iv" in result:
             print(f"IV estimate:   {[round(x, 4) for x in result['theta_final_iv']]}")
             print(f"largest relative error: least squares {result['error_rls']:.3%}, "
@@ -711,9 +785,18 @@ def cmd_processes(args) -> int:
 
 def cmd_aircraft(args) -> int:
     from .experiments import aircraft_report
+    from .uav.params import load_params
 
+    try:
+        load_params(args.params)
+    except ValueError as exc:
+        raise CommandError(f"argument --params: {exc}") from None
     xml = _export_jsbsim(args) if args.export_jsbsim is not None else None
-    r = aircraft_report.report(args.params)
+    try:
+        r = aircraft_report.report(args.params)
+    except (ValueError, ArithmeticError) as exc:  # numpy's LinAlgError is a ValueError
+        raise CommandError(f"argument --params: the aircraft loads but its trim or linear "
+                           f"model fails: {exc}") from None
     if args.json:
         _print_json(r if xml is None else {**r, "jsbsim_xml": str(xml)})
         return OK
@@ -892,7 +975,7 @@ def cmd_campaign_report(args) -> int:
 def _fault_study(landings: int, target_landings: int, faults, seed: int, quiet: bool):
     from .experiments import fault_study
 
-    specs = tuple(f.spec for f in faults) or fault_study.DEFAULT_FAULTS
+    specs = tuple("+".join(f.spec for f in cell) for cell in faults) or fault_study.DEFAULT_FAULTS
 
     def progress(text):
         if not quiet:

@@ -80,7 +80,7 @@ from ..uav.gear import contact_points as gear_points
 from ..uav.gear import tip_over_angle
 from ..uav.params import AircraftParams, load_params
 from ..uav.sensors import S_GROUND_SPEED, S_PHI, S_PSI, S_THETA, S_VD
-from ..uav.wind import Wind, member_seeds
+from ..uav.wind import MAX_WIND, Wind, member_seeds
 from .autopilot import INNER, Autopilot
 from .loop_design import AutopilotDesign, OwnModel, design_autopilot, flight_model
 from .runway import Runway
@@ -88,6 +88,11 @@ from .track import StandardTrack
 
 #: The flight-dynamics engines :func:`fly` flies on.
 ENGINES = ("aimc", "jsbsim")
+#: The longest simulated time (s) and the largest batch :func:`fly` takes, and the most
+#: integration steps per control period (``dt`` at least the control period over this).
+MAX_TIME = 3600.0
+MAX_BATCH = 10**6
+MAX_SUBSTEPS = 1000
 START_BEFORE_ARRIVAL = 300.0  # m
 STOP_SPEED = 0.5  # m/s
 BOUNCE_HEIGHT = 0.05  # m
@@ -635,17 +640,19 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         member (:func:`~aimc.uav.wind.member_seeds`). A member's landing depends only on its
         seed, wind, controller and faults, not on the batch it flies in.
     batch : int, optional
-        Number of aircraft (default one).
+        Number of aircraft (default one, at most :data:`MAX_BATCH`).
     params, design, track : optional
         The aircraft (default: the shipped parameter file), the track (default: Table 2) and
         the autopilot design (default: :func:`design_autopilot` of ``params`` for ``track``;
         a given design must be for the track's landing condition).
     t_max : float
-        Simulated time limit (s); the run ends earlier once every aircraft has stopped.
+        Simulated time limit (s, in (0, :data:`MAX_TIME`]); the run ends earlier once every
+        aircraft has stopped.
     record : bool
         Keep the time series (at the control period).
     dt : float
-        Integration step (s), rounded to divide the control period.
+        Integration step (s, from the design's control period over :data:`MAX_SUBSTEPS` to
+        the control period), rounded to divide the control period.
     aimc_options : dict, optional
         Passed to :class:`~aimc.autoland.Autopilot`.
     sensor_noise : bool
@@ -700,15 +707,32 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
 
         model = open_model(aircraft, params)
         params = model.params
+    if track is not None and not isinstance(track, StandardTrack):
+        raise TypeError(f"track must be a StandardTrack; got {type(track).__name__}")
+    if design is not None and not isinstance(design, AutopilotDesign):
+        raise TypeError(f"design must be an AutopilotDesign (design_autopilot's); got "
+                        f"{type(design).__name__}")
+    if aimc_options is not None and not isinstance(aimc_options, dict):
+        raise TypeError(f"aimc_options must be a dict of AIMC's options; got "
+                        f"{type(aimc_options).__name__}")
+    record = _checks.boolean("record", record)
+    sensor_noise = _checks.boolean("sensor_noise", sensor_noise)
+    anti_windup = _checks.boolean("anti_windup", anti_windup)
+    t_max = _checks.in_range("t_max", t_max, 0.0, MAX_TIME, low_open=True)
+    N = 1 if batch is None else _checks.integer("batch", batch, minimum=1)
+    if N > MAX_BATCH:
+        raise ValueError(f"batch must be at most {MAX_BATCH:,} landings; got {N:,}")
     track = track or model.default_track()
     design = design or default_design(model, track)
-    t_max = _checks.positive("t_max", t_max)
-    dt = _checks.positive("dt", dt)
-    N = 1 if batch is None else _checks.integer("batch", batch, minimum=1)
+    dt = _checks.in_range("dt", dt, design.dt / MAX_SUBSTEPS, design.dt)
     wind = _checks.finite_array("wind", wind)
     if wind.shape not in ((3,), (N, 3)):
         raise ValueError(f"wind must be a NED vector of 3 numbers or one per member, shape "
                          f"({N}, 3); got shape {wind.shape}")
+    if np.max(np.abs(wind)) > MAX_WIND or np.max(np.linalg.norm(wind.reshape(-1, 3),
+                                                                axis=1)) > MAX_WIND:
+        raise ValueError(f"wind must be at most {MAX_WIND:g} m/s (each member's); got "
+                         f"{wind.tolist() if wind.ndim == 1 else 'a member faster'}")
     flare = _checks.boolean("flare", flare)
     compiled = _checks.boolean("compiled", compiled)
     runway = Runway() if runway is None else runway
@@ -797,8 +821,14 @@ class _Flight:
         self.ac.reset(_initial_states(model, wind, track, self.ap.shift))
         self.watch = _Touchdowns(N, model.airframe, self.ap, w_loop=1.0 / design.lam_q,
                                  runway=runway)
-        self.rec = (_Recorder(1.0 / design.lam_q, self.ap.inner, N, periods) if record
-                    else None)
+        try:
+            self.rec = (_Recorder(1.0 / design.lam_q, self.ap.inner, N, periods) if record
+                        else None)
+        except MemoryError:
+            raise ValueError(
+                f"record=True keeps {periods:,} control periods of {N:,} landings, more than "
+                f"this machine's memory holds: lower t_max or batch, or pass record=False"
+            ) from None
 
     def run(self, compiled: bool, until: int | None = None) -> None:
         """Fly until every member has stopped or ``t_max``; with ``until``, on to that many

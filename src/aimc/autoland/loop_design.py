@@ -368,6 +368,16 @@ def landing_condition(track: StandardTrack) -> dict:
             "altitude": LANDING_ALTITUDE}
 
 
+#: The control periods (s) :func:`design_autopilot` designs for: a kilohertz autopilot to a
+#: ten-hertz one.
+DT_RANGE = (1e-3, 0.1)
+#: The pitch-rate IMC's filter time constant λ_q: at least this many control periods (a
+#: filter faster than the samples is no filter) and at most LAM_MAX s (slower than the
+#: short period by far).
+LAM_PERIODS = 2.0
+LAM_MAX = 10.0
+
+
 def design_autopilot(params=None, dt: float = 0.02,
                      lam_q: float = 0.2, track: StandardTrack | None = None,
                      flare: Flare | None = None) -> AutopilotDesign:
@@ -379,9 +389,10 @@ def design_autopilot(params=None, dt: float = 0.02,
         Default: the shipped parameter file. A flight model (the module docstring), such as
         :class:`aimc.jsbsim.JSBSimModel`, is trimmed and linearised by its own engine.
     dt : float, default 0.02
-        Control period (s).
+        Control period (s, in :data:`DT_RANGE`).
     lam_q : float, default 0.2
-        Filter time constant of the pitch-rate IMC (s).
+        Filter time constant of the pitch-rate IMC (s, from :data:`LAM_PERIODS` control
+        periods to :data:`LAM_MAX`).
     track : StandardTrack, optional
         The track to be flown (default: Table 2's); the landing condition, and with it the
         outer loops' models and the feed-forward, is its steep descent
@@ -394,8 +405,10 @@ def design_autopilot(params=None, dt: float = 0.02,
     flare = Flare() if flare is None else flare
     if not isinstance(flare, Flare):
         raise TypeError(f"flare must be a Flare; got {type(flare).__name__}")
-    dt = _checks.positive("dt", dt)
-    lam_q = _checks.positive("lam_q", lam_q)
+    dt = _checks.in_range("dt", dt, *DT_RANGE)
+    lam_q = _checks.in_range("lam_q", lam_q, LAM_PERIODS * dt, LAM_MAX)
+    if track is not None and not isinstance(track, StandardTrack):
+        raise TypeError(f"track must be a StandardTrack; got {type(track).__name__}")
     track = track or StandardTrack()
     nominal = model.trim(**model.nominal)
     landing = model.trim(**landing_condition(track))

@@ -55,7 +55,7 @@ from pathlib import Path
 from ..autoland.autopilot import INNER
 from ..autoland.landing import initial_state
 from ..autoland.track import StandardTrack
-from ..uav.faults import SensorFault, number_text, parse_faults
+from ..uav.faults import SensorFault, check_faults, check_mass_changes, number_text, parse_faults
 from ..uav.params import DEFAULT_FILE, AircraftParams, parse_params
 from ..uav.wind import W20
 
@@ -225,7 +225,7 @@ def parse_spec(raw: dict, source: str = "<spec>", folder=".") -> CampaignSpec:
         if t not in W20:
             raise ValueError(f"{source}: [grid] turbulence must hold {', '.join(W20)}; got "
                              f"{t!r}")
-    faults = [_fault(f, source) for f in _values(grid, "fault", ["none"], source)]
+    faults = [_fault(f, source, params.mass) for f in _values(grid, "fault", ["none"], source)]
     _unique(faults, "fault", source)
     engines = _values(grid, "engine", ["aimc"], source)
     for e in engines:
@@ -338,9 +338,12 @@ def _unique(values: list, key: str, source: str) -> None:
         seen.add(v)
 
 
-def _fault(text: str, source: str) -> str:
+def _fault(text: str, source: str, mass: float) -> str:
+    """A cell's faults in canonical text, checked as they fly together on an aircraft of
+    ``mass`` (kg): the composed factors, shifts and biases, and the mass changes."""
     try:
-        faults = parse_faults(text)
+        faults = check_faults(parse_faults(text))
+        check_mass_changes(faults, mass)
     except (ValueError, TypeError) as exc:
         raise ValueError(f"{source}: [grid] fault: {exc}") from None
     return "+".join(f.spec for f in faults) or "none"

@@ -30,6 +30,10 @@ from .. import _checks
 from .._jit import kernel
 from ..models.arx import ARX
 
+#: The highest filter order n (1/(λs + 1)ⁿ): far above any useful one (1–3), below where
+#: the filter's binomial coefficients and the kernel's work grow without bound.
+MAX_ORDER = 100
+
 
 @dataclass(frozen=True, eq=False)
 class DiscreteIMCDesign:
@@ -300,6 +304,8 @@ def design_imc_discrete(
         raise TypeError(f"model must be an ARX model; got {type(model).__name__}")
     lam = _checks.filter_lambda(lam, model.nk * model.dt if model.nk > 1 else 0.0)
     n = _checks.integer("n", n, minimum=1)
+    if n > MAX_ORDER:
+        raise ValueError(f"n must be a filter order from 1 to {MAX_ORDER}; got {n}")
     zero_radius = _checks.in_range("zero_radius", zero_radius, 0.0, 1.0, low_open=True)
     ringing_distance = _checks.in_range("ringing_distance", ringing_distance, 0.0, 2.0)
     poles = model.poles()

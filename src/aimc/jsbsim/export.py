@@ -111,6 +111,8 @@ TRIMS = {"elevator": "fcs/pitch-trim-cmd-norm"}
 #: The lagged throttle (0–1).
 THROTTLE_PROPERTY = "aimc/throttle"
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+#: The longest aircraft name (its folder's and files' names, the engine's with a suffix).
+MAX_NAME = 64
 
 
 def _num(x: float) -> str:
@@ -477,9 +479,10 @@ def export_jsbsim(params: AircraftParams, directory, name: str = "uav200") -> Pa
                         f"{type(params).__name__}")
     if not isinstance(name, str):
         raise TypeError(f"name must be a str; got {type(name).__name__}")
-    if not _NAME.match(name):
+    if not _NAME.match(name) or len(name) > MAX_NAME:
         raise ValueError(f"name must be a simple identifier (letters, digits and underscores, "
-                         f"not starting with a digit); got {name!r}")
+                         f"not starting with a digit) of at most {MAX_NAME} characters; got "
+                         f"{name!r}")
     root_dir = _check_directory(directory)
     folder = root_dir / "aircraft" / name
     engine_file = f"{name}_engine"

@@ -133,7 +133,11 @@ def load_fdm(root, model: str, dt: float = PROBE_DT, output_path=None, aircraft_
         if aircraft_path is not None:
             fdm.set_aircraft_path(str(aircraft_path))
         fdm.set_dt(dt)
-        loaded = fdm.load_model(model)
+        try:
+            loaded = fdm.load_model(model)
+        except jsbsim.BaseError as exc:  # a file JSBSim cannot parse, say
+            raise ValueError(f"JSBSim could not load {model!r} from {str(root)!r}: "
+                             f"{exc}") from None
         fdm.disable_output()
     if not loaded:
         raise ValueError(f"JSBSim could not load {model!r} from {str(root)!r}")
@@ -713,6 +717,9 @@ def open_model(aircraft=None, params=None) -> JSBSimModel:
 
     if isinstance(aircraft, JSBSimModel):
         return aircraft
+    if aircraft is not None and not isinstance(aircraft, str | os.PathLike):
+        raise TypeError(f"aircraft must be a JSBSim model's name, a directory or a "
+                        f"JSBSimModel; got {type(aircraft).__name__}")
     if params is not None and not isinstance(params, AircraftParams):
         raise TypeError(f"params must be an AircraftParams; got {type(params).__name__}")
     if aircraft is None:

@@ -141,10 +141,7 @@ class Aircraft(Readings):
         self.dt = _checks.in_range("dt", dt, *DT_RANGE)
         self.faults = FaultSchedule(faults, self.batch, self.dt)
         mass = self.params.mass
-        lightest = self.faults.mass_factor(mass)
-        if lightest < 0.1:
-            raise ValueError(f"faults: the mass changes leave {lightest * mass:.6g} kg of the "
-                             f"{mass:g} kg aircraft; a MassChange must leave at least a tenth")
+        lightest = self.faults.mass_factor(mass)  # within MASS_FRACTIONS, or a ValueError
         for rate, what in fastest_modes(self.params):
             if "gear" in what:  # a lighter aircraft bounces faster on the same springs
                 rate = rate / lightest

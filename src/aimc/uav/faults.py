@@ -254,8 +254,9 @@ class CGShift(Fault):
 @dataclass(frozen=True)
 class MassChange(Fault):
     """The mass changes by ``value`` kg (− for a release) and the inertia with it in
-    proportion; the aircraft must keep at least a tenth of its mass (checked by the
-    :class:`~aimc.uav.Aircraft` that flies it)."""
+    proportion; the aircraft must keep at least a tenth of its mass and become at most ten times
+    as heavy (:data:`MASS_FRACTIONS`, checked by the :class:`~aimc.uav.Aircraft` that flies
+    it: :func:`check_mass_changes`)."""
 
     kind: ClassVar[str] = "mass"
     allowed: ClassVar[str] = "finite (kg)"
@@ -441,7 +442,48 @@ def check_faults(faults) -> tuple[Fault, ...]:
         if not isinstance(f, Fault):
             raise TypeError(f"faults[{i}] must be a Fault (e.g. ElevatorEffectiveness(0.5, "
                             f"at_height=30.0)); got {f!r}")
+    for cls, how in _COMPOSED.items():
+        same = [f for f in out if type(f) is cls]
+        if len(same) < 2:
+            continue
+        values = [f.value for f in same]
+        combined = math.prod(values) if how == "product" else math.fsum(values)
+        if not same[0]._valid(combined):
+            raise ValueError(f"faults {' + '.join(f.spec for f in same)}: together they make "
+                             f"{cls.kind} {combined:g} (the {how} of their values); it must be "
+                             f"{cls.allowed}")
     return out
+
+
+#: How the faults of one kind compose once all have triggered (their effects multiply or add),
+#: the combined value held to the kind's own range by :func:`check_faults`; a mass change is
+#: held to :data:`MASS_FRACTIONS` of the aircraft's mass (:func:`check_mass_changes`), and
+#: drop-outs do not combine.
+_COMPOSED = {ElevatorEffectiveness: "product", ElevatorRate: "product", EngineThrust: "product",
+             CGShift: "sum", Icing: "sum", GyroBias: "sum", AltimeterBias: "sum"}
+
+#: The lightest and the heaviest an aircraft may be made by its mass changes, as fractions of
+#: its mass.
+MASS_FRACTIONS = (0.1, 10.0)
+
+
+def check_mass_changes(faults, mass: float) -> tuple[float, float]:
+    """The lightest and the heaviest (as fractions of ``mass``, kg) that the
+    :class:`MassChange` faults of ``faults`` can make the aircraft: every release applied and
+    no addition, every addition and no release. Raises ValueError if either lies outside
+    :data:`MASS_FRACTIONS`."""
+    changes = [f for f in check_faults(faults) if isinstance(f, MassChange)]
+    lightest = (mass + math.fsum(min(f.value, 0.0) for f in changes)) / mass
+    heaviest = (mass + math.fsum(max(f.value, 0.0) for f in changes)) / mass
+    lo, hi = MASS_FRACTIONS
+    if lightest < lo:
+        raise ValueError(f"faults: the mass changes leave {lightest * mass:.6g} kg of the "
+                         f"{mass:g} kg aircraft; they must leave at least {lo:g} of it")
+    if heaviest > hi:
+        raise ValueError(f"faults: the mass changes make the {mass:g} kg aircraft "
+                         f"{heaviest * mass:.6g} kg; they may make it at most {hi:g} times "
+                         f"as heavy")
+    return lightest, heaviest
 
 
 class FaultSchedule:
@@ -472,9 +514,9 @@ class FaultSchedule:
 
     def mass_factor(self, mass: float) -> float:
         """The smallest mass, as a fraction of ``mass`` (kg), that the mass changes can leave
-        (every release applied, no addition)."""
-        dm = sum(min(f.value, 0.0) for f in self.faults if isinstance(f, MassChange))
-        return (mass + dm) / mass
+        (every release applied, no addition; :func:`check_mass_changes`, which also holds both
+        extremes to :data:`MASS_FRACTIONS`)."""
+        return check_mass_changes(self.faults, mass)[0]
 
     def check(self, time: float, height: np.ndarray, P: np.ndarray) -> None:
         """Trigger every fault whose condition a member meets now for the first time (time
