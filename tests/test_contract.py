@@ -76,3 +76,14 @@ def test_bad_limits_are_refused_naming_them(cls, limits):
         make()
     with pytest.raises(TypeError, match="limits must be a pair"):
         PID(PIDGains(1.0, 1.0), DT, limits="ab")
+
+
+@pytest.mark.parametrize(("options", "error", "message"), [
+    ({"gamma": -1.0}, ValueError, "mrac: gamma must be > 0; got -1.0"),
+    ({"terms": ("uc", "zz")}, ValueError, "mrac: "),
+    ({"colour": 1}, TypeError, "mrac got unknown option(s) colour"),
+])
+def test_an_aimc_option_that_mrac_refuses_is_named_as_mrac_s(options, error, message):
+    with pytest.raises(error) as err:
+        AIMC(NOMINAL, 2.0, DT, mrac=options)
+    assert str(err.value).startswith(message), err.value

@@ -576,8 +576,11 @@ class AIMC(IMC):
         opts = {"gamma": 1.0 / (k0 * tau), "terms": ("uc", "1"),
                 "bounds": (-np.ones(3) / k0, np.ones(3) / k0)}
         opts.update(options)
-        return MRAC(self.design.reference_model(), self.dt, sign=math.copysign(1.0, self.gain0),
-                    batch=self.size, **opts)
+        try:
+            return MRAC(self.design.reference_model(), self.dt,
+                        sign=math.copysign(1.0, self.gain0), batch=self.size, **opts)
+        except (TypeError, ValueError) as exc:  # a user's option: say it came through mrac
+            raise type(exc)(f"mrac: {exc}") from None
 
     def _allocate(self, N: int) -> None:
         m = self.model
