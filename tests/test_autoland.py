@@ -323,9 +323,14 @@ def test_fly_rejects_bad_arguments(design):
         fly("aimc", dt=0.5, design=design)
     with pytest.raises(ValueError, match=r"dt must lie in \[2e-05, 0.02\]; got 1e-06"):
         fly("aimc", dt=1e-6, design=design)
+    # by default the step is 0.01 s, or the control period where that is shorter: a design at
+    # 0.005 s flies, one step a period, as with dt given
+    fast = design_autopilot(dt=0.005)
+    assert (fly("aimc", design=fast, record=False, t_max=5.0).final_state.tolist()
+            == fly("aimc", design=fast, record=False, t_max=5.0, dt=0.005).final_state.tolist())
     for kwargs, name in ((dict(track="x"), "track must be a StandardTrack"),
                          (dict(design="x"), "design must be an AutopilotDesign"),
-                         (dict(aimc_options="x"), "aimc_options must be a dict"),
+                         (dict(aimc_options="x"), "aimc_options must be a mapping"),
                          (dict(record="no"), "record must be True or False"),
                          (dict(sensor_noise=1), "sensor_noise must be True or False"),
                          (dict(anti_windup="yes"), "anti_windup must be True or False")):

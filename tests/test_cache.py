@@ -73,10 +73,11 @@ def test_check_clears_the_cache_where_numba_keeps_it(monkeypatch):
     monkeypatch.setattr(config, "CACHE_DIR", "/somewhere/else")
     _cache.check()
     root = Path(_cache.__file__).parent
-    assert calls == [(root, Path("/somewhere/else"))]
+    # there, and in the tree, numba's fallback when that directory cannot be written to
+    assert calls == [(root, Path("/somewhere/else")), (root,)]
     monkeypatch.setattr(config, "CACHE_DIR", "")
     _cache.check()
-    assert calls[1] == (root, None)
+    assert calls[2:] == [(root,)]
 
 
 def test_a_cache_under_numba_cache_dir_goes_when_a_source_changes(tmp_path):

@@ -308,7 +308,7 @@ def test_faults_joined_by_plus_fly_together_in_one_landing(capsys):
 
 @pytest.mark.parametrize(("argv", "message"), [
     (["landing", "--fault", "elevator=100@t=0", "--fault", "elevator=100@t=0"],
-     "argument --fault: faults elevator=100@t=0 + elevator=100@t=0: together they make "
+     "argument --fault: faults elevator=100@t=0 + elevator=100@t=0: together they can make "
      "elevator 10000"),
     (["landing", "--fault", "mass=-150@t=0+mass=-40@h=20"],
      "argument --fault: faults: the mass changes leave 10 kg of the 200 kg aircraft"),
@@ -316,6 +316,9 @@ def test_faults_joined_by_plus_fly_together_in_one_landing(capsys):
     (["landing", "--fault", "none"], "argument --fault: expected a fault"),
     (["faults", "--fault", "gyro-bias=0@t=0", "--fault", "gyro-bias=0@t=0"],
      "argument --fault: gyro-bias=0@t=0 given twice"),
+    (["faults", "--fault", "gyro-bias=0@t=0+cg=0.1@t=5", "--fault", "cg=0.1@t=5+gyro-bias=0@t=0"],
+     "argument --fault: cg=0.1@t=5+gyro-bias=0@t=0, gyro-bias=0@t=0+cg=0.1@t=5 given twice"),
+    (["landing", "--seed", "9" * 5000], "argument --seed: must be an integer with 0 <= seed"),
     (["faults", "--fault", "gyro-bias=0@t=0", "--fault", "mass=-200@h=30"],
      "argument --fault: faults: the mass changes leave 0 kg"),
     (["landing", "--wind", "-25,0,0"],
@@ -360,20 +363,3 @@ def test_rls_demo_says_when_it_did_not_converge(capsys, tmp_path, monkeypatch):
     assert main(["rls-demo", "--steps", "1"]) == 0
     out = capsys.readouterr().out
     assert "not converged within the steps run" in out and "step None" not in out
-
-
-def test_a_failed_run_removes_the_out_folders_it_made_even_with_a_lock_left(tmp_path):
-    from aimc.cli import out_dir
-
-    out = out_dir(str(tmp_path / "new" / "run"))
-    out.prepare()
-    (out.path / ".lock").write_text("")  # a campaign run's lock, its run over
-    out.rollback()
-    assert list(tmp_path.iterdir()) == []
-    # a folder with anything else in it is kept, and its parents with it
-    out = out_dir(str(tmp_path / "new" / "run"))
-    out.prepare()
-    (out.path / ".lock").write_text("")
-    (out.path / "campaign.json").write_text("{}")
-    out.rollback()
-    assert sorted(p.name for p in out.path.iterdir()) == [".lock", "campaign.json"]

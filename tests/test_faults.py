@@ -674,25 +674,33 @@ def test_the_aircraft_refuses_mass_changes_leaving_less_than_a_tenth():
                                  MassChange(801.0, at_height=10.0)])
 
 
-@pytest.mark.parametrize(("specs", "combined"), [
-    # the factors multiply, the shifts, severities and biases add (docs/faults.md)
-    (["elevator=100@t=0", "elevator=2@h=10"], "elevator 200 (the product"),
-    (["elevator-rate=20@t=0", "elevator-rate=20@t=1"], "elevator-rate 400 (the product"),
-    (["cg=0.3@t=0", "cg=0.25@h=20"], "cg 0.55 (the sum"),
-    (["icing=0.6@t=0", "icing=0.5@t=5"], "icing 1.1 (the sum"),
-    (["gyro-bias=0.6@t=0", "gyro-bias=0.5@t=5"], "gyro-bias 1.1 (the sum"),
-    (["altimeter-bias=-60@t=0", "altimeter-bias=-50@t=5"], "altimeter-bias -110 (the sum")])
-def test_faults_of_one_kind_are_refused_when_together_they_leave_its_range(specs, combined):
+@pytest.mark.parametrize(("specs", "message"), [
+    # the factors multiply, the shifts and biases add, whichever have triggered: the extremes
+    # are the factors below 1 (or above) together, the negative values (or positive) together
+    (["elevator=100@t=0", "elevator=2@h=10"], "together they can make elevator 200 (the product"),
+    (["elevator=50@t=0", "elevator=50@t=1", "elevator=0.01@t=2"],
+     "together they can make elevator 2500"),  # ×2 500 between t = 1 and 2, ×25 after
+    (["elevator-rate=20@t=0", "elevator-rate=20@t=1"], "together they can make elevator-rate 400"),
+    (["cg=0.3@t=0", "cg=0.25@h=20"], "together they can make cg 0.55 (the sum"),
+    (["cg=0.4@t=0", "cg=0.4@t=1", "cg=-0.4@t=2"], "together they can make cg 0.8"),
+    (["gyro-bias=0.6@t=0", "gyro-bias=0.5@t=5"], "together they can make gyro-bias 1.1"),
+    (["altimeter-bias=-60@t=0", "altimeter-bias=-50@t=5"],
+     "together they can make altimeter-bias -110"),
+    # icing's factors 1 + s (F − 1) multiply: two halves scale CD0 by 1.22² = 1.4884 > 1.44
+    (["icing=0.5@t=0", "icing=0.5@t=5"], "together they scale CD0 by 1.4884, beyond the 1.44"),
+])
+def test_faults_of_one_kind_are_refused_when_together_they_leave_its_range(specs, message):
     faults = [parse_fault(s) for s in specs]
-    with pytest.raises(ValueError, match=re.escape(f"together they make {combined}")):
+    with pytest.raises(ValueError, match=re.escape(message)):
         check_faults(faults)
-    with pytest.raises(ValueError, match="together they make"):
+    with pytest.raises(ValueError, match="together they"):
         Aircraft(PARAMS, faults=faults)
-    # each alone, and together ones that stay in range, are flown
+    # each alone, and together ones that stay in range whichever have triggered, are flown
     for f in faults:
         assert check_faults([f]) == (f,)
     ok = [parse_fault("elevator=100@t=0"), parse_fault("elevator=0.01@h=10"),
           parse_fault("cg=0.5@t=0"), parse_fault("cg=-0.5@t=1"),
+          parse_fault("icing=0.4@t=0"), parse_fault("icing=0.4@t=1"),
           parse_fault("engine=0.5@t=0"), parse_fault("engine=0@t=1"),
           parse_fault("gyro-dropout=900@t=0"), parse_fault("gyro-dropout=900@t=1")]
     assert check_faults(ok) == tuple(ok)

@@ -616,10 +616,12 @@ def test_check_faults_names_faults_for_a_number():
         check_faults(1.0)
 
 
-#: How a kind's values compose once every fault of it has triggered (docs/faults.md).
-COMPOSED = {"elevator": math.prod, "elevator-rate": math.prod, "engine": math.prod,
-            "cg": math.fsum, "icing": math.fsum, "gyro-bias": math.fsum,
-            "altimeter-bias": math.fsum}
+#: How a kind's values compose (docs/faults.md): the most extreme moment is whichever of them
+#: push one way having triggered, the others not (the factors below 1 or above 1 together, the
+#: negative or positive values together).
+COMPOSED = {"elevator": (math.prod, 1.0), "elevator-rate": (math.prod, 1.0),
+            "cg": (math.fsum, 0.0), "gyro-bias": (math.fsum, 0.0),
+            "altimeter-bias": (math.fsum, 0.0)}
 
 
 @FUZZ
@@ -630,14 +632,33 @@ def test_faults_of_one_kind_compose_within_its_range_or_are_refused(kind, data):
     values = data.draw(st.lists(st.floats(-100.0, 100.0).filter(one._valid), min_size=1,
                                 max_size=4), label="values")
     faults = [cls(v, at_time=float(i)) for i, v in enumerate(values)]
-    combined = COMPOSED[kind](values)
+    combine, neutral = COMPOSED[kind]
+    extremes = (combine([v for v in values if v < neutral]),
+                combine([v for v in values if v > neutral]))
+    fits = all(one._valid(x) for x in extremes)
     try:
         assert check_faults(faults) == tuple(faults)
     except ValueError as exc:
-        assert len(values) > 1 and not one._valid(combined), exc
-        assert "together they make" in str(exc) and kind in str(exc)
+        assert len(values) > 1 and not fits, exc
+        assert "together they can make" in str(exc) and kind in str(exc)
     else:
-        assert len(values) == 1 or one._valid(combined)
+        assert len(values) == 1 or fits
+
+
+@FUZZ
+@given(severities=st.lists(st.floats(0.0, 1.0), min_size=2, max_size=4))
+def test_icing_faults_compose_within_the_worst_ice_or_are_refused(severities):
+    from aimc.uav.faults import ICING_FACTORS, Icing
+
+    faults = [Icing(s, at_time=float(i)) for i, s in enumerate(severities)]
+    fits = all(min(1.0, F) - 1e-12 <= math.prod(1 + s * (F - 1) for s in severities)
+               <= max(1.0, F) + 1e-12 for F in ICING_FACTORS.values())
+    try:
+        assert check_faults(faults) == tuple(faults)
+    except ValueError as exc:
+        assert not fits and "beyond the" in str(exc), exc
+    else:
+        assert fits
 
 
 @FUZZ

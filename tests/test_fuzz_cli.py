@@ -591,24 +591,32 @@ def _faults_of(text: str):
     return None if any(p is None for p in parts) else parts
 
 
-#: How one kind's faults compose (docs/faults.md): their values multiply or add, and the
-#: result must lie in the kind's range; the mass changes must leave between a tenth and ten
+#: How one kind's faults compose (docs/faults.md): their values multiply or add, and whichever
+#: of them have triggered must keep the kind in its range (the factors below 1, or above,
+#: together; the negative values, or positive, together); icing's factors 1 + s (F − 1)
+#: multiply, each within the worst ice's; the mass changes must leave between a tenth and ten
 #: times the shipped aircraft's 200 kg.
-COMPOSE = {"elevator": math.prod, "elevator-rate": math.prod, "engine": math.prod,
-           "cg": math.fsum, "icing": math.fsum, "gyro-bias": math.fsum,
-           "altimeter-bias": math.fsum}
+COMPOSE = {"elevator": (math.prod, 1.0), "elevator-rate": (math.prod, 1.0),
+           "cg": (math.fsum, 0.0), "gyro-bias": (math.fsum, 0.0),
+           "altimeter-bias": (math.fsum, 0.0)}
+ICING = (0.90, 0.78, 1.44, 0.88)  # docs/faults.md: CLα, the stall angle, CD0, Cmδe at severity 1
 SHIPPED_MASS = 200.0
 
 
 def _composes(pairs) -> bool:
     """Whether the faults (kind, value) of one flight may fly together."""
-    for kind, combine in COMPOSE.items():
+    for kind, (combine, neutral) in COMPOSE.items():
         values = [v for k, v in pairs if k == kind]
         if len(values) > 1:
             low, high, closed = FAULT_RANGES[kind]
-            x = combine(values)
-            if not ((low <= x if closed else low < x) and x <= high):
-                return False
+            for x in (combine([v for v in values if v < neutral]),
+                      combine([v for v in values if v > neutral])):
+                if not ((low <= x if closed else low < x) and x <= high):
+                    return False
+    ice = [v for k, v in pairs if k == "icing"]
+    if len(ice) > 1 and not all(min(1.0, F) - 1e-12 <= math.prod(1 + s * (F - 1) for s in ice)
+                                <= max(1.0, F) + 1e-12 for F in ICING):
+        return False
     dm = [v for k, v in pairs if k == "mass"]
     lightest = SHIPPED_MASS + math.fsum(min(v, 0.0) for v in dm)
     heaviest = SHIPPED_MASS + math.fsum(max(v, 0.0) for v in dm)

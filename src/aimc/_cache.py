@@ -13,6 +13,8 @@ or, when numba's ``CACHE_DIR`` is set (the environment's ``NUMBA_CACHE_DIR``), i
 per source folder under it, named ``<folder>_<SHA-1 of the folder's absolute path>``
 (:func:`cache_folder`). The stamp then lives in the package's own folder there, and only the
 package's folders are cleared: other packages' caches in the same directory are left alone.
+The tree's own cache is checked as well, since numba falls back to it when that directory
+cannot be written to.
 A cache that cannot be written to is left as it is (an installed package without
 ``NUMBA_CACHE_DIR``, whose files change only on reinstall, which renews every file's time stamp
 and with it every cache entry).
@@ -87,11 +89,15 @@ def invalidate_stale(root: Path, cache_dir: Path | None = None) -> int:
 
 
 def check() -> None:
-    """:func:`invalidate_stale` on this package's tree, where numba keeps its cache (its
-    ``CACHE_DIR``, from ``NUMBA_CACHE_DIR``, or the tree itself)."""
+    """:func:`invalidate_stale` on this package's tree wherever numba may keep its cache: under
+    its ``CACHE_DIR`` (from ``NUMBA_CACHE_DIR``) when that is set, and in the tree, where numba
+    caches without one and falls back to when that directory cannot be written to."""
     from numba.core import config
 
-    invalidate_stale(Path(__file__).parent, Path(config.CACHE_DIR) if config.CACHE_DIR else None)
+    root = Path(__file__).parent
+    if config.CACHE_DIR:
+        invalidate_stale(root, Path(config.CACHE_DIR))
+    invalidate_stale(root)
 
 
 check()

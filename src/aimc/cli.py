@@ -115,9 +115,13 @@ def _number(text: str) -> float:
 
 def _integer(text: str, what: str) -> int:
     t = text.strip()
-    if not _INTEGER.fullmatch(t):
-        raise argparse.ArgumentTypeError(f"must be {what}; got {t!r}")
-    return int(t)
+    try:
+        if _INTEGER.fullmatch(t):
+            return int(t)
+    except ValueError:  # more digits than Python converts (sys.get_int_max_str_digits)
+        pass
+    raise argparse.ArgumentTypeError(f"must be {what}; got {t[:40]!r}"
+                                     + (" (shortened)" if len(t) > 40 else ""))
 
 
 def int_range(low: int, high: int, what: str | None = None) -> Callable[[str], int]:
@@ -232,15 +236,10 @@ class OutDir:
                                f"{_reason(exc)}") from None
 
     def rollback(self) -> None:
-        """Remove the directories :meth:`prepare` created, deepest first, if still empty (a
-        campaign's lock file, ``.lock``, alone counts as empty: the run that held it has
-        ended)."""
+        """Remove the directories :meth:`prepare` created, deepest first, if still empty."""
         while self._created:
-            folder = self._created.pop()
             try:
-                if [p.name for p in folder.iterdir()] == [".lock"]:
-                    (folder / ".lock").unlink()
-                folder.rmdir()
+                self._created.pop().rmdir()
             except OSError:
                 break  # not empty: something was written; keep it and its parents
 
@@ -598,7 +597,8 @@ def _check_faults(args) -> None:
     if args.command == "faults":
         cells = [tuple(c) for c in args.fault]
         specs = ["+".join(f.spec for f in c) for c in cells]
-        twice = sorted({x for x in specs if specs.count(x) > 1})
+        same = [tuple(sorted(f.spec for f in c)) for c in cells]  # a+b flies as b+a
+        twice = sorted({x for x, k in zip(specs, same, strict=True) if same.count(k) > 1})
         if twice:
             raise CommandError(f"argument --fault: {', '.join(twice)} given twice (each "
                                f"--fault is one cell of the study)")
@@ -617,7 +617,9 @@ def _check_faults(args) -> None:
 
 def _check_wind(wind) -> None:
     """``aimc landing``'s ``--wind`` on our engine: one the shipped aircraft can start the
-    approach trimmed in (a strong tailwind needs more than full power on the 45 m/s track)."""
+    approach trimmed in (the track's 45 m/s are over the ground: a headwind beyond about 14 m/s
+    needs more than full power, one beyond about 15 m/s from behind leaves too little airspeed to
+    trim)."""
     from .autoland.landing import initial_state
     from .autoland.track import StandardTrack
     from .uav.params import load_params

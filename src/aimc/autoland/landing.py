@@ -44,6 +44,7 @@ period (``true_gain`` nan below 0.5 m/s of airspeed).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -93,6 +94,8 @@ ENGINES = ("aimc", "jsbsim")
 MAX_TIME = 3600.0
 MAX_BATCH = 10**6
 MAX_SUBSTEPS = 1000
+#: The integration step (s) :func:`fly` takes by default (two per 0.02 s control period).
+DEFAULT_STEP = 0.01
 START_BEFORE_ARRIVAL = 300.0  # m
 STOP_SPEED = 0.5  # m/s
 BOUNCE_HEIGHT = 0.05  # m
@@ -620,7 +623,7 @@ def default_design(model, track: StandardTrack) -> AutopilotDesign:
 def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none",
         seed: int = 0, batch: int | None = None, *, params: AircraftParams | None = None,
         design: AutopilotDesign | None = None, track: StandardTrack | None = None,
-        t_max: float = 160.0, record: bool = True, dt: float = 0.01,
+        t_max: float = 160.0, record: bool = True, dt: float | None = None,
         aimc_options: dict | None = None, sensor_noise: bool = True,
         flare: bool = True, runway: Runway | None = None, faults=None,
         anti_windup: bool = True, engine: str = "aimc", aircraft=None,
@@ -650,9 +653,10 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         aircraft has stopped.
     record : bool
         Keep the time series (at the control period).
-    dt : float
+    dt : float, optional
         Integration step (s, from the design's control period over :data:`MAX_SUBSTEPS` to
-        the control period), rounded to divide the control period.
+        the control period), rounded to divide the control period; default
+        :data:`DEFAULT_STEP` or the control period if that is shorter.
     aimc_options : dict, optional
         Passed to :class:`~aimc.autoland.Autopilot`.
     sensor_noise : bool
@@ -712,8 +716,8 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
     if design is not None and not isinstance(design, AutopilotDesign):
         raise TypeError(f"design must be an AutopilotDesign (design_autopilot's); got "
                         f"{type(design).__name__}")
-    if aimc_options is not None and not isinstance(aimc_options, dict):
-        raise TypeError(f"aimc_options must be a dict of AIMC's options; got "
+    if aimc_options is not None and not isinstance(aimc_options, Mapping):
+        raise TypeError(f"aimc_options must be a mapping (a dict) of AIMC's options; got "
                         f"{type(aimc_options).__name__}")
     record = _checks.boolean("record", record)
     sensor_noise = _checks.boolean("sensor_noise", sensor_noise)
@@ -724,7 +728,8 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
         raise ValueError(f"batch must be at most {MAX_BATCH:,} landings; got {N:,}")
     track = track or model.default_track()
     design = design or default_design(model, track)
-    dt = _checks.in_range("dt", dt, design.dt / MAX_SUBSTEPS, design.dt)
+    dt = (min(DEFAULT_STEP, design.dt) if dt is None
+          else _checks.in_range("dt", dt, design.dt / MAX_SUBSTEPS, design.dt))
     wind = _checks.finite_array("wind", wind)
     if wind.shape not in ((3,), (N, 3)):
         raise ValueError(f"wind must be a NED vector of 3 numbers or one per member, shape "

@@ -447,20 +447,42 @@ def check_faults(faults) -> tuple[Fault, ...]:
         if len(same) < 2:
             continue
         values = [f.value for f in same]
-        combined = math.prod(values) if how == "product" else math.fsum(values)
-        if not same[0]._valid(combined):
-            raise ValueError(f"faults {' + '.join(f.spec for f in same)}: together they make "
-                             f"{cls.kind} {combined:g} (the {how} of their values); it must be "
-                             f"{cls.allowed}")
+        for extreme in _extremes(how, values):
+            if not same[0]._valid(extreme):
+                raise ValueError(f"faults {' + '.join(f.spec for f in same)}: together they can "
+                                 f"make {cls.kind} {extreme:g} (the {how} of "
+                                 f"{_EXTREME_WORDS[how]}); it must be {cls.allowed}")
+    icing = [f for f in out if isinstance(f, Icing)]
+    if len(icing) > 1:
+        for name, factor in ICING_FACTORS.items():
+            combined = math.prod(1.0 + f.value * (factor - 1.0) for f in icing)
+            if not min(1.0, factor) - 1e-12 <= combined <= max(1.0, factor) + 1e-12:
+                raise ValueError(
+                    f"faults {' + '.join(f.spec for f in icing)}: together they scale {name} "
+                    f"by {combined:.6g}, beyond the {factor:g} of the worst ice (severity 1)")
     return out
 
 
-#: How the faults of one kind compose once all have triggered (their effects multiply or add),
-#: the combined value held to the kind's own range by :func:`check_faults`; a mass change is
-#: held to :data:`MASS_FRACTIONS` of the aircraft's mass (:func:`check_mass_changes`), and
-#: drop-outs do not combine.
-_COMPOSED = {ElevatorEffectiveness: "product", ElevatorRate: "product", EngineThrust: "product",
-             CGShift: "sum", Icing: "sum", GyroBias: "sum", AltimeterBias: "sum"}
+def _extremes(how: str, values: list[float]) -> tuple[float, float]:
+    """The two most extreme values of ``how`` ("product" or "sum") over the faults of one kind
+    that may have triggered at some moment (any subset of them: the triggers come at their own
+    times and heights): the product of the factors below 1 and of those above, or the sum of
+    the negative values and of the positive ones."""
+    if how == "product":
+        return (math.prod(v for v in values if v < 1.0), math.prod(v for v in values if v > 1.0))
+    return (math.fsum(v for v in values if v < 0.0), math.fsum(v for v in values if v > 0.0))
+
+
+#: How the faults of one kind compose (their effects multiply or add), held by
+#: :func:`check_faults` to the kind's own range at every moment: whichever of them have
+#: triggered (:func:`_extremes`). Icing composes as its factors do (each coefficient within the
+#: worst ice's factor), a mass change is held to :data:`MASS_FRACTIONS` of the aircraft's mass
+#: (:func:`check_mass_changes`), and thrust factors in [0, 1] and drop-outs cannot leave their
+#: ranges.
+_COMPOSED = {ElevatorEffectiveness: "product", ElevatorRate: "product", CGShift: "sum",
+             GyroBias: "sum", AltimeterBias: "sum"}
+_EXTREME_WORDS = {"product": "the factors below 1 or of those above",
+                  "sum": "the negative values or of the positive ones"}
 
 #: The lightest and the heaviest an aircraft may be made by its mass changes, as fractions of
 #: its mass.
