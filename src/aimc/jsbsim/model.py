@@ -135,7 +135,7 @@ def load_fdm(root, model: str, dt: float = PROBE_DT, output_path=None, aircraft_
         fdm.set_dt(dt)
         try:
             loaded = fdm.load_model(model)
-        except jsbsim.BaseError as exc:  # a file JSBSim cannot parse, say
+        except getattr(jsbsim, "BaseError", RuntimeError) as exc:  # a file it cannot parse
             raise ValueError(f"JSBSim could not load {model!r} from {str(root)!r}: "
                              f"{exc}") from None
         fdm.disable_output()
