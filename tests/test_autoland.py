@@ -419,3 +419,18 @@ def test_aimc_starts_from_the_loose_prior_only_for_an_internal_model_far_off(des
 def test_autopilot_refuses_a_design_whose_mismatch_is_not_a_positive_number(design, bad):
     with pytest.raises(ValueError, match=r"design\.model_mismatch must be a finite number > 0"):
         Autopilot(dataclasses.replace(design, model_mismatch=bad), "aimc")
+
+
+def test_a_recorded_run_larger_than_the_memory_is_refused_before_it_flies(design, monkeypatch):
+    from aimc.autoland import landing
+
+    # the rows by hand: 18 recorded columns and AIMC's 2 + 2 model coefficients, 8 bytes each,
+    # per member and control period (160 s at 0.02 s: 8,000 periods)
+    need = 8 * (18 + 4) * 3 * 8000
+    monkeypatch.setattr(landing, "physical_memory", lambda: need - 1)
+    with pytest.raises(ValueError, match=r"record=True keeps 8,000 control periods of 3 "
+                                         r"landings .* lower t_max or batch, or pass record"):
+        fly("aimc", batch=3, design=design)
+    monkeypatch.setattr(landing, "physical_memory", lambda: need)
+    assert fly("aimc", batch=3, design=design).metrics  # exactly fits: flies
+    assert fly("aimc", batch=3, design=design, record=False).metrics  # nothing kept: flies

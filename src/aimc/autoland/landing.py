@@ -44,6 +44,7 @@ period (``true_gain`` nan below 0.5 m/s of airspeed).
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -560,6 +561,16 @@ class _Recorder:
     _DEGREES = ("pitch", "bank", "heading", "theta_cmd", "elevator")
     _BOOLEAN = ("wow", "flaring")
 
+    @classmethod
+    def bytes_for(cls, inner, batch: int, periods: int) -> int:
+        """The bytes a recorder of ``periods`` control periods of ``batch`` members keeps: its
+        rows, and for a controller with an internal model its coefficients."""
+        per = len(cls.COLUMNS)
+        if hasattr(inner, "model_gain"):
+            a, b = inner.model_coefficients()
+            per += (a.size + b.size) // max(batch, 1)
+        return 8 * per * batch * periods
+
     def __init__(self, w_loop: float, inner, batch: int, periods: int):
         self.w_loop, self.inner, self.batch = w_loop, inner, batch
         #: The rows of every period (periods, len(COLUMNS), N), the first :attr:`n` of them
@@ -766,6 +777,16 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
 SPLIT_BATCH = 64
 
 
+def physical_memory() -> float:
+    """The machine's physical memory (bytes; inf where the system does not say): what a
+    recorded run may keep at most (numpy allocates lazily, so a larger allocation may succeed
+    and the process be killed later)."""
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return math.inf
+
+
 def _groups(N: int) -> int:
     """How many groups a compiled batch of N members flies in: one per numba thread from
     :data:`SPLIT_BATCH` members on (more if a group would reach :data:`PARALLEL_BATCH`, where
@@ -826,13 +847,17 @@ class _Flight:
         self.ac.reset(_initial_states(model, wind, track, self.ap.shift))
         self.watch = _Touchdowns(N, model.airframe, self.ap, w_loop=1.0 / design.lam_q,
                                  runway=runway)
+        need = _Recorder.bytes_for(self.ap.inner, N, periods) if record else 0
         try:
+            if need > physical_memory():
+                raise MemoryError
             self.rec = (_Recorder(1.0 / design.lam_q, self.ap.inner, N, periods) if record
                         else None)
         except MemoryError:
             raise ValueError(
-                f"record=True keeps {periods:,} control periods of {N:,} landings, more than "
-                f"this machine's memory holds: lower t_max or batch, or pass record=False"
+                f"record=True keeps {periods:,} control periods of {N:,} landings "
+                f"({need / 2**30:.3g} GiB), more than this machine's memory holds: lower t_max "
+                f"or batch, or pass record=False"
             ) from None
 
     def run(self, compiled: bool, until: int | None = None) -> None:
