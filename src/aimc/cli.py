@@ -591,7 +591,7 @@ def _check_faults(args) -> None:
     (:func:`aimc.uav.faults.check_faults`: the composed factors, shifts and biases within their
     kinds' ranges; :func:`~aimc.uav.faults.check_mass_changes` on the shipped aircraft) before
     anything flies."""
-    from .uav.faults import check_faults, check_mass_changes
+    from .uav.faults import check_mass_changes
     from .uav.params import load_params
 
     if args.command == "faults":
@@ -604,13 +604,11 @@ def _check_faults(args) -> None:
                                f"--fault is one cell of the study)")
     else:
         cells = [tuple(args.fault)]
-    mass = None
+    with_mass = any(f.kind == "mass" for cell in cells for f in cell)
+    mass = load_params().mass if with_mass else 1.0  # the shipped aircraft's, if needed
     for cell in cells:
         try:
-            check_faults(cell)
-            if any(f.kind == "mass" for f in cell):
-                mass = mass or load_params().mass
-                check_mass_changes(cell, mass)
+            check_mass_changes(cell, mass)  # check_faults first, then the mass changes
         except ValueError as exc:
             raise CommandError(f"argument --fault: {exc}") from None
 

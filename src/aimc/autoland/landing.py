@@ -82,7 +82,7 @@ from ..uav.gear import contact_points as gear_points
 from ..uav.gear import tip_over_angle
 from ..uav.params import AircraftParams, load_params
 from ..uav.sensors import S_GROUND_SPEED, S_PHI, S_PSI, S_THETA, S_VD
-from ..uav.wind import MAX_WIND, Wind, member_seeds
+from ..uav.wind import MAX_WIND, Wind, member_seeds, wind_speed
 from .autopilot import INNER, Autopilot
 from .loop_design import AutopilotDesign, OwnModel, design_autopilot, flight_model
 from .runway import Runway
@@ -745,8 +745,7 @@ def fly(controller: str = "aimc", wind=(0.0, 0.0, 0.0), turbulence: str = "none"
     if wind.shape not in ((3,), (N, 3)):
         raise ValueError(f"wind must be a NED vector of 3 numbers or one per member, shape "
                          f"({N}, 3); got shape {wind.shape}")
-    if np.max(np.abs(wind)) > MAX_WIND or np.max(np.linalg.norm(wind.reshape(-1, 3),
-                                                                axis=1)) > MAX_WIND:
+    if wind_speed(wind) > MAX_WIND:
         raise ValueError(f"wind must be at most {MAX_WIND:g} m/s (each member's); got "
                          f"{wind.tolist() if wind.ndim == 1 else 'a member faster'}")
     flare = _checks.boolean("flare", flare)
@@ -847,18 +846,19 @@ class _Flight:
         self.ac.reset(_initial_states(model, wind, track, self.ap.shift))
         self.watch = _Touchdowns(N, model.airframe, self.ap, w_loop=1.0 / design.lam_q,
                                  runway=runway)
-        need = _Recorder.bytes_for(self.ap.inner, N, periods) if record else 0
-        try:
-            if need > physical_memory():
-                raise MemoryError
-            self.rec = (_Recorder(1.0 / design.lam_q, self.ap.inner, N, periods) if record
-                        else None)
-        except MemoryError:
-            raise ValueError(
-                f"record=True keeps {periods:,} control periods of {N:,} landings "
-                f"({need / 2**30:.3g} GiB), more than this machine's memory holds: lower t_max "
-                f"or batch, or pass record=False"
-            ) from None
+        self.rec = None
+        if record:
+            need = _Recorder.bytes_for(self.ap.inner, N, periods)
+            try:
+                if need > physical_memory():
+                    raise MemoryError
+                self.rec = _Recorder(1.0 / design.lam_q, self.ap.inner, N, periods)
+            except MemoryError:
+                raise ValueError(
+                    f"record=True keeps {periods:,} control periods of {N:,} landings "
+                    f"({need / 2**30:.3g} GiB), more than this machine's memory holds: lower "
+                    f"t_max or batch, or pass record=False"
+                ) from None
 
     def run(self, compiled: bool, until: int | None = None) -> None:
         """Fly until every member has stopped or ``t_max``; with ``until``, on to that many

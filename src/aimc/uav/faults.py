@@ -494,9 +494,9 @@ def check_mass_changes(faults, mass: float) -> tuple[float, float]:
     :class:`MassChange` faults of ``faults`` can make the aircraft: every release applied and
     no addition, every addition and no release. Raises ValueError if either lies outside
     :data:`MASS_FRACTIONS`."""
-    changes = [f for f in check_faults(faults) if isinstance(f, MassChange)]
-    lightest = (mass + math.fsum(min(f.value, 0.0) for f in changes)) / mass
-    heaviest = (mass + math.fsum(max(f.value, 0.0) for f in changes)) / mass
+    changes = [f.value for f in check_faults(faults) if isinstance(f, MassChange)]
+    released, added = _extremes("sum", changes)
+    lightest, heaviest = (mass + released) / mass, (mass + added) / mass
     lo, hi = MASS_FRACTIONS
     if lightest < lo:
         raise ValueError(f"faults: the mass changes leave {lightest * mass:.6g} kg of the "

@@ -168,6 +168,13 @@ def shear_factor(height) -> np.ndarray:
     return np.where(h > Z0_FT, f, 0.0)
 
 
+def wind_speed(mean: np.ndarray) -> float:
+    """The fastest of the NED winds ``mean`` ((3,) or (N, 3), finite; m/s), or its largest
+    component where that alone exceeds :data:`MAX_WIND` (the norm could overflow)."""
+    big = float(np.max(np.abs(mean)))
+    return big if big > MAX_WIND else float(np.max(np.linalg.norm(mean.reshape(-1, 3), axis=1)))
+
+
 class Wind:
     """Mean wind (NED, m/s; the direction the air moves to), shear and Dryden turbulence.
 
@@ -208,9 +215,7 @@ class Wind:
             per = f" or ({n}, 3), one per member" if batch is not None else ""
             raise ValueError(f"mean must be a NED vector of 3 numbers{per}; got shape "
                              f"{self.mean.shape}")
-        big = float(np.max(np.abs(self.mean)))
-        speed = (big if big > MAX_WIND  # no overflow
-                 else float(np.max(np.linalg.norm(self.mean.reshape(-1, 3), axis=1))))
+        speed = wind_speed(self.mean)
         if speed > MAX_WIND:
             got = self.mean.tolist() if self.mean.ndim == 1 else "a member's wind"
             raise ValueError(f"mean must be a wind of at most {MAX_WIND:g} m/s; got {got} "
